@@ -1,0 +1,46 @@
+# envlex — every target that needs the package runs `setup` first.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+WORDNET_STAMP := build/nltk_data/.wordnet
+export NLTK_DATA := $(CURDIR)/build/nltk_data
+
+.PHONY: setup test eval demo bench lint check-domain check-planning clean
+
+setup: $(STAMP) $(WORDNET_STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $@
+
+# WordNet 3.0 from Debian, arranged as an nltk data directory inside build/.
+$(WORDNET_STAMP): tools/setup_wordnet.sh
+	bash tools/setup_wordnet.sh build/nltk_data
+	touch $@
+
+test: setup
+	$(BIN)/python -m pytest -q
+
+eval: setup
+	$(BIN)/envlex eval
+
+demo: setup
+	$(BIN)/envlex demo
+
+bench: setup
+	$(BIN)/python -m envlex.bench
+
+lint: setup
+	$(BIN)/ruff check src tests
+
+check-domain: setup
+	$(BIN)/envlex check-domain
+
+check-planning: setup
+	$(BIN)/envlex check-planning
+
+clean:
+	rm -rf $(VENV) build .cache

@@ -1,0 +1,5 @@
+import sys
+
+from envlex.cli import main
+
+sys.exit(main())

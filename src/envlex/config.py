@@ -1,0 +1,44 @@
+"""Configuration: ``data/envlex.toml`` defaults, overridden by a user file and options."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from envlex.errors import InputError
+
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+DEFAULTS = PROJECT_ROOT / "data" / "envlex.toml"
+DOMAIN_FILE = PROJECT_ROOT / "domains" / "household.pddl"
+
+
+def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, val in over.items():
+        if isinstance(val, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], val)
+        else:
+            out[key] = val
+    return out
+
+
+def _read(path: Path) -> dict[str, Any]:
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read configuration: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: invalid TOML: {exc}") from None
+
+
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The effective configuration: defaults, then ``./envlex.toml`` or ``path``, then ``overrides``."""
+    cfg = _read(DEFAULTS)
+    user = Path(path) if path else Path("envlex.toml")
+    if path or user.is_file():
+        cfg = _merge(cfg, _read(user))
+    return _merge(cfg, overrides or {})

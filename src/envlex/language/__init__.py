@@ -1,0 +1,1 @@
+"""Language: clauses, tokenizing and WordNet, the shallow parser, grounding of descriptions."""

@@ -1,0 +1,1 @@
+"""Semantics: logical forms, the anchored lexicon, and the environment-driven search."""

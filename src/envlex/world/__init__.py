@@ -1,0 +1,1 @@
+"""The world: atoms, objects, immutable environments, the corpus readers and the simulator."""
