@@ -1,1 +1,1 @@
-"""evaluation"""
+"""Evaluation: metrics, baselines and the Table 3 experiment."""

@@ -382,3 +382,17 @@ def load_corpus(root: str | Path | None = None) -> Corpus:
     if unknown:
         raise FormatError(base / "test_ids.txt", None, f"test ids without examples: {unknown[:5]}")
     return Corpus(base, test, tuple(ids))
+
+
+def tuning_split(train_ids: Iterable[int], seed: int, fraction: float = 0.1) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Split training ids into ``(fit, tune)``: the paper holds out 10% for parameter estimation.
+
+    The split depends only on the ids and the seed, so every component agrees on it.
+    """
+    import random
+
+    ids = sorted(train_ids)
+    rng = random.Random(seed)
+    tune = sorted(rng.sample(ids, max(1, round(len(ids) * fraction)))) if ids else []
+    held = set(tune)
+    return tuple(i for i in ids if i not in held), tuple(tune)
