@@ -35,8 +35,10 @@ def _read(path: Path) -> dict[str, Any]:
         raise InputError(f"{path}: invalid TOML: {exc}") from None
 
 
-def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The effective configuration: defaults, then ``./envlex.toml`` or ``path``, then ``overrides``."""
+def load_config(
+    path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """The effective configuration: defaults, then ``./envlex.toml`` or ``path``, then overrides."""
     cfg = _read(DEFAULTS)
     user = Path(path) if path else Path("envlex.toml")
     if path or user.is_file():

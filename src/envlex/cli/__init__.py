@@ -14,8 +14,7 @@ from collections.abc import Sequence
 from envlex.errors import EnvlexError
 
 #: Subcommand modules under ``envlex.cli``, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = (
-)
+COMMANDS: tuple[str, ...] = ()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -24,7 +23,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Environment-driven lexicon induction for household instructions "
         "(Misra et al., ACL 2015), around an off-the-shelf PDDL planner.",
     )
-    parser.add_argument("--config", metavar="FILE", help="configuration file (default: ./envlex.toml if present)")
+    parser.add_argument(
+        "--config", metavar="FILE", help="configuration file (default: ./envlex.toml if present)"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"envlex.cli.{name}").register(sub)

@@ -55,7 +55,8 @@ def wordnet() -> Any:
             f"({str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__}). "
             "Run `make setup` (as root it installs Debian's wordnet-base and "
             "wordnet-sense-index and lays them out under build/nltk_data), or run "
-            "`apt-get install wordnet-base wordnet-sense-index && bash tools/setup_wordnet.sh build/nltk_data`."
+            "`apt-get install wordnet-base wordnet-sense-index && "
+            "bash tools/setup_wordnet.sh build/nltk_data`."
         ) from None
     return wn
 

@@ -111,7 +111,13 @@ class LexicalEntry:
 
     @classmethod
     def from_postcondition(
-        cls, verb: str, post: Iterable[Literal], *, anchored: bool = True, source: str = "train", origin: str = ""
+        cls,
+        verb: str,
+        post: Iterable[Literal],
+        *,
+        anchored: bool = True,
+        source: str = "train",
+        origin: str = "",
     ) -> LexicalEntry:
         """Generalize a ground postcondition into an entry (anchored to its objects or not)."""
         body, anchoring = generalize(post)
@@ -184,7 +190,7 @@ def parse_postcondition(text: str) -> Postcondition:
 
 
 def changed_postcondition(before: frozenset[Atom], after: frozenset[Atom]) -> Postcondition:
-    """Section 6: atoms false before and true after, and negations of atoms true before and false after."""
+    """Section 6: atoms false before and true after, and negations of those true before only."""
     return frozenset(
         [Literal(a, True) for a in after - before] + [Literal(a, False) for a in before - after]
     )

@@ -6,8 +6,21 @@ from dataclasses import dataclass
 
 #: The 15 primitive actions, one PDDL schema each.
 ACTION_NAMES: tuple[str, ...] = (
-    "moveto", "grasp", "release", "keep", "place", "turn", "open", "close",
-    "press", "wait", "pour", "add", "scoop", "squeeze", "insert",
+    "moveto",
+    "grasp",
+    "release",
+    "keep",
+    "place",
+    "turn",
+    "open",
+    "close",
+    "press",
+    "wait",
+    "pour",
+    "add",
+    "scoop",
+    "squeeze",
+    "insert",
 )
 
 #: Words that stand between the two objects of ``keep`` (``keep A On B``).

@@ -83,7 +83,7 @@ class Literal:
 
 
 def category_of(name: str) -> str:
-    """The category of an object name: ``Mug_1`` → ``Mug``, ``Tv_1PowerButton`` → ``TvPowerButton``."""
+    """Category of a name: ``Mug_1`` → ``Mug``, ``Tv_1PowerButton`` → ``TvPowerButton``."""
     return re.sub(r"_\d+", "", name)
 
 

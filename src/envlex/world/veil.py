@@ -23,7 +23,7 @@ _PROJECT_ROOT = Path(__file__).resolve().parents[3]
 
 
 def corpus_candidates() -> list[Path]:
-    """Where the corpus is looked for, in order: ``$VEIL500_DIR``, ``data/veil500``, ``../shared/veil500``."""
+    """Where the corpus is looked for: ``$VEIL500_DIR``, ``data/veil500``, ``../shared/veil500``."""
     out = []
     if os.environ.get(ENV_VAR):
         out.append(Path(os.environ[ENV_VAR]))
@@ -54,7 +54,9 @@ def require_corpus(explicit: str | Path | None = None) -> Path:
     root = find_corpus(explicit)
     if root is None:
         if explicit:
-            raise InputError(f"{explicit}: not a VEIL-500 directory (needs examples/ and test_ids.txt)")
+            raise InputError(
+                f"{explicit}: not a VEIL-500 directory (needs examples/ and test_ids.txt)"
+            )
         raise InputError(missing_corpus_message())
     return root
 
@@ -114,7 +116,7 @@ def read_instenv(path: str | Path) -> Demonstration:
         raise FormatError(path, None, f"cannot read: {exc.strerror}") from None
     if not lines or not lines[0].startswith("Obj list:"):
         raise FormatError(path, 1, "first line must start with 'Obj list:'")
-    header = lines[0][len("Obj list:"):]
+    header = lines[0][len("Obj list:") :]
     if header.count("(") != header.count(")"):
         raise FormatError(path, 1, "unbalanced parentheses in object list")
     affs: dict[str, set[str]] = {}
@@ -144,7 +146,7 @@ def read_instenv(path: str | Path) -> Demonstration:
         elif line.startswith("Instruction:"):
             if cur_step is None:
                 raise FormatError(path, no, "'Instruction:' outside a step")
-            instr = line[len("Instruction:"):].strip()
+            instr = line[len("Instruction:") :].strip()
             if instr:
                 try:
                     act = Action.parse(instr)
@@ -152,7 +154,9 @@ def read_instenv(path: str | Path) -> Demonstration:
                     raise FormatError(path, no, str(exc)) from None
                 for obj in act.objects:
                     if obj not in affs:
-                        raise FormatError(path, no, f"action {instr!r} names {obj!r}, not in the object list")
+                        raise FormatError(
+                            path, no, f"action {instr!r} names {obj!r}, not in the object list"
+                        )
         elif line.startswith("<end step"):
             if cur_step is None:
                 raise FormatError(path, no, "'<end step>' without a start")
@@ -172,7 +176,9 @@ def read_instenv(path: str | Path) -> Demonstration:
         for a in atoms:
             if a.pred not in FLUENTS and len(a.args) == 1 and a.args[0] in affs:
                 affs[a.args[0]].add(a.pred)
-    objects = tuple(sorted((ObjectInfo(n, frozenset(s)) for n, s in affs.items()), key=lambda o: o.name))
+    objects = tuple(
+        sorted((ObjectInfo(n, frozenset(s)) for n, s in affs.items()), key=lambda o: o.name)
+    )
     envs, actions = [], []
     for i, (_, atoms, ins, line_no) in enumerate(steps):
         envs.append(Environment(objects, frozenset(a for a in atoms if a.pred in FLUENTS)))
@@ -199,7 +205,7 @@ def _parse_dscr(text: str, path: Path, line: int) -> tuple[str, list[Description
     parts = [p.strip() for p in m.group(2).split("|")]
     rel_part = ""
     if parts and parts[-1].startswith("relation:"):
-        rel_part = parts.pop()[len("relation:"):]
+        rel_part = parts.pop()[len("relation:") :]
     descs = [Description.from_text(p) for p in parts if p]
     texts = [d.text for d in descs]
     rels = []
@@ -234,7 +240,7 @@ def read_clauses(path: str | Path) -> tuple[str, tuple[CorpusClause, ...]]:
         raise FormatError(path, None, f"cannot read: {exc.strerror}") from None
     if not lines or not lines[0].startswith("entire sentence:"):
         raise FormatError(path, 1, "first line must start with 'entire sentence:'")
-    text_parts = [lines[0][len("entire sentence:"):]]
+    text_parts = [lines[0][len("entire sentence:") :]]
     out: list[CorpusClause] = []
     block: dict[str, str] | None = None
     last_key = ""
@@ -279,7 +285,8 @@ def _make_clause(block: dict[str, str], path: Path, line: int) -> CorpusClause:
     verb, descs, rels = _parse_dscr(block["clause dscr"], path, line)
     verb = (block.get("verb", "").strip() or verb).lower()
     mapping = tuple(
-        (" ".join(a.split()), b.strip()) for a, b in re.findall(r"\(([^(),]+),([^()]+)\)", block.get("arg mapping", ""))
+        (" ".join(a.split()), b.strip())
+        for a, b in re.findall(r"\(([^(),]+),([^()]+)\)", block.get("arg mapping", ""))
     )
     clause = Clause(verb, tuple(descs), tuple(rels), " ".join(block.get("sent", "").split()))
     return CorpusClause(clause, start, end, mapping)
@@ -299,6 +306,7 @@ def clean_text(text: str) -> str:
 
 
 # --------------------------------------------------------------------------- examples
+
 
 @dataclass(frozen=True)
 class Example:
@@ -361,7 +369,9 @@ class Corpus:
     def __getitem__(self, example_id: int) -> Example:
         if example_id not in self._cache:
             if example_id not in set(self.all_ids):
-                raise InputError(f"no example {example_id} in {self.root} (ids 0..{max(self.all_ids)})")
+                raise InputError(
+                    f"no example {example_id} in {self.root} (ids 0..{max(self.all_ids)})"
+                )
             self._cache[example_id] = read_example(self.root, example_id)
         return self._cache[example_id]
 
@@ -384,7 +394,9 @@ def load_corpus(root: str | Path | None = None) -> Corpus:
     return Corpus(base, test, tuple(ids))
 
 
-def tuning_split(train_ids: Iterable[int], seed: int, fraction: float = 0.1) -> tuple[tuple[int, ...], tuple[int, ...]]:
+def tuning_split(
+    train_ids: Iterable[int], seed: int, fraction: float = 0.1
+) -> tuple[tuple[int, ...], tuple[int, ...]]:
     """Split training ids into ``(fit, tune)``: the paper holds out 10% for parameter estimation.
 
     The split depends only on the ids and the seed, so every component agrees on it.
