@@ -17,3 +17,19 @@ def corpus() -> Corpus:
     if CORPUS_DIR is None:
         pytest.skip(missing_corpus_message())
     return load_corpus(CORPUS_DIR)
+
+
+@pytest.fixture(scope="session")
+def demo_model_file(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    """A model file trained on the bundled demo set by ``envlex train --demo`` (once a session)."""
+    import subprocess
+    import sys
+
+    work = tmp_path_factory.mktemp("demo-model")
+    out = work / "demo-model.json"
+    res = subprocess.run(
+        [sys.executable, "-m", "envlex", "train", "--demo", "-q", "-o", str(out)],
+        cwd=work, capture_output=True, text=True, timeout=600,
+    )
+    assert res.returncode == 0, res.stderr
+    return out

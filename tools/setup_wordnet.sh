@@ -4,7 +4,7 @@
 # file beside the database files, which Debian does not ship.
 set -euo pipefail
 dest=${1:?usage: setup_wordnet.sh DEST}
-src=/usr/share/wordnet
+src=${WORDNET_SRC:-/usr/share/wordnet}  # override to lay out an unpacked copy
 if [ ! -f "$src/data.noun" ] || [ ! -f "$src/index.sense" ]; then
   if [ "$(id -u)" = 0 ]; then
     export DEBIAN_FRONTEND=noninteractive

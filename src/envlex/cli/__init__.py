@@ -14,7 +14,18 @@ from collections.abc import Sequence
 from envlex.errors import EnvlexError
 
 #: Subcommand modules under ``envlex.cli``, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ()
+COMMANDS: tuple[str, ...] = (
+    "check_domain",
+    "pddl_cmd",
+    "check_planning",
+    "ground_eval",
+    "parse_eval",
+    "eval_cmd",
+    "run_cmd",
+    "train_cmd",
+    "demo_cmd",
+    "predict",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -7,6 +7,10 @@ descriptions it governs, and the spatial relation words between those descriptio
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # conditions.py imports Description from here
+    from envlex.language.conditions import Condition
 
 PRONOUNS: frozenset[str] = frozenset(
     {"it", "them", "this", "that", "these", "those", "its", "they", "one", "ones"}
@@ -56,6 +60,13 @@ class Clause:
     descriptions: tuple[Description, ...] = ()
     relations: tuple[Relation, ...] = ()
     sentence: str = ""
+    #: The condition of the conditional node that governs this clause, if any: an *until*
+    #: condition (repeat until it holds) or the *if/when* condition of its branch.
+    condition: Condition | None = None
+    #: Verb particles ("on" in "turn on the stove"), which the corpus parse does not keep.
+    particles: tuple[str, ...] = ()
+    #: Minutes of a "for N minutes" phrase, if any.
+    duration: float | None = None
 
     def __str__(self) -> str:
         args = ", ".join(d.text for d in self.descriptions)

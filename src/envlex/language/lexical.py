@@ -19,7 +19,9 @@ from envlex.errors import EnvlexError
 
 NLTK_DIR = PROJECT_ROOT / "build" / "nltk_data"
 
-_TOKENIZER = RegexpTokenizer(r"[A-Za-z]+(?:'[a-z]+)?|\d+(?:\.\d+)?|[^\w\s]")
+# Letters of any script (so "crème" stays one word), an apostrophe suffix, numbers, and
+# single punctuation marks.
+_TOKENIZER = RegexpTokenizer(r"[^\W\d_]+(?:['\u2019][^\W\d_]+)?|\d+(?:\.\d+)?|[^\w\s]")
 
 
 class WordNetMissing(EnvlexError):
@@ -50,9 +52,11 @@ def wordnet() -> Any:
     try:
         wn.ensure_loaded()
     except (LookupError, OSError, ValueError) as exc:
+        # nltk's LookupError text is a banner of asterisks; keep its first line with words.
+        lines = [ln.strip() for ln in str(exc).splitlines() if re.search(r"[A-Za-z]", ln)]
+        reason = lines[0].rstrip(".") if lines else type(exc).__name__
         raise WordNetMissing(
-            "WordNet 3.0 is not available to nltk "
-            f"({str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__}). "
+            f"WordNet 3.0 is not available to nltk ({reason}; looked in {NLTK_DIR}). "
             "Run `make setup` (as root it installs Debian's wordnet-base and "
             "wordnet-sense-index and lays them out under build/nltk_data), or run "
             "`apt-get install wordnet-base wordnet-sense-index && "

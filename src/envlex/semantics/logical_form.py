@@ -10,9 +10,11 @@ the current environment; grounding it gives the postcondition the planner must a
 from __future__ import annotations
 
 import itertools
+import math
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from envlex.world.environment import ROBOT, Atom, Literal
 
@@ -22,7 +24,8 @@ Postcondition = frozenset[Literal]
 #: Objects never replaced by variables.
 CONSTANTS: frozenset[str] = frozenset({ROBOT})
 
-_MAX_PERMUTED_VARS = 6
+_ALL_ORDERS_VARS = 4
+_MAX_ORDERS = 720
 
 
 def is_var(arg: str) -> bool:
@@ -60,37 +63,97 @@ def _shape_key(lits: frozenset[Literal]) -> tuple[str, ...]:
     return tuple(sorted(str(lit) for lit in lits))
 
 
+def _signature(obj: str, lits: Iterable[Literal], colour: Mapping[str, object]) -> tuple:
+    # How ``obj`` occurs in the conjunction, with every other object replaced by its colour:
+    # independent of object names, so isomorphic conjunctions give equal signatures.
+    sig = []
+    for lit in lits:
+        pos = _object_positions(lit.atom)
+        if not any(lit.atom.args[i] == obj for i in pos):
+            continue
+        args = tuple(
+            "*" if a == obj else (repr(colour[a]) if i in pos and a in colour else a)
+            for i, a in enumerate(lit.atom.args)
+        )
+        sig.append((lit.positive, lit.atom.pred, args))
+    return tuple(sorted(sig))
+
+
+def _candidate_orders(lits: frozenset[Literal], objs: tuple[str, ...]) -> list[tuple[str, ...]]:
+    """Object orders among which the canonical numbering is chosen.
+
+    Up to ``_ALL_ORDERS_VARS`` objects every order is tried. Beyond, objects are sorted by a
+    name-independent signature (refined once by their neighbours' signatures) and only orders
+    within groups of equal signature are tried, when they are at most ``_MAX_ORDERS``;
+    otherwise each group is ordered by name (not canonical, but deterministic).
+    """
+    if len(objs) <= _ALL_ORDERS_VARS:
+        return list(itertools.permutations(objs))
+    colour: dict[str, object] = {o: "" for o in objs}
+    colour = {o: _signature(o, lits, colour) for o in objs}
+    colour = {o: (colour[o], _signature(o, lits, colour)) for o in objs}
+    groups: dict[object, list[str]] = {}
+    for o in sorted(objs, key=lambda o: (repr(colour[o]), o)):
+        groups.setdefault(repr(colour[o]), []).append(o)
+    ordered = [groups[k] for k in sorted(groups)]
+    n = 1
+    for g in ordered:
+        n *= math.factorial(len(g))
+    if n > _MAX_ORDERS:
+        return [tuple(o for g in ordered for o in g)]
+    return [
+        tuple(o for part in combo for o in part)
+        for combo in itertools.product(*(itertools.permutations(g) for g in ordered))
+    ]
+
+
+def _templates(lits: frozenset[Literal]) -> list[tuple[str, str, tuple[str, ...], frozenset[int]]]:
+    return [
+        (
+            "" if lit.positive else "!",
+            lit.atom.pred,
+            lit.atom.args,
+            frozenset(_object_positions(lit.atom)),
+        )
+        for lit in lits
+    ]
+
+
+def _key(
+    templates: list[tuple[str, str, tuple[str, ...], frozenset[int]]], mapping: Mapping[str, str]
+) -> list[str]:
+    # str(Literal) of the substituted literal, without building it.
+    out = []
+    for neg, pred, args, pos in templates:
+        mapped = [mapping.get(a, a) if i in pos else a for i, a in enumerate(args)]
+        out.append(f"{neg}({' '.join((pred, *mapped))})")
+    out.sort()
+    return out
+
+
 def generalize(lits: Iterable[Literal]) -> tuple[frozenset[Literal], tuple[tuple[str, str], ...]]:
     """Replace every object by a variable: ``(body, anchoring)``.
 
     Variables are numbered canonically, so the same structure over other objects gives the
-    same body: all numberings are tried when there are at most six objects, otherwise
-    objects are numbered by their first appearance in the sorted conjunction.
+    same body: the numbering whose sorted literal texts come first is chosen among all
+    numberings (up to four objects) or among those that respect a name-independent
+    signature of each object (see :func:`_candidate_orders`).
     """
     lits = frozenset(lits)
     objs = objects_of(lits)
     if not objs:
         return lits, ()
     names = [f"?v{i}" for i in range(len(objs))]
-    if len(objs) <= _MAX_PERMUTED_VARS:
-        best = None
-        for perm in itertools.permutations(names):
-            mapping = dict(zip(objs, perm, strict=True))
-            body = substitute(lits, mapping)
-            key = _shape_key(body)
-            if best is None or key < best[0]:
-                best = (key, body, mapping)
-        assert best is not None
-        _, body, mapping = best
-    else:
-        order: list[str] = []
-        for lit in sorted(lits):
-            for i in _object_positions(lit.atom):
-                a = lit.atom.args[i]
-                if a not in CONSTANTS and a not in order:
-                    order.append(a)
-        mapping = {o: names[k] for k, o in enumerate(order)}
-        body = substitute(lits, mapping)
+    templates = _templates(lits)
+    best: tuple[list[str], dict[str, str]] | None = None
+    for order in _candidate_orders(lits, objs):
+        mapping = dict(zip(order, names, strict=True))
+        key = _key(templates, mapping)
+        if best is None or key < best[0]:
+            best = (key, mapping)
+    assert best is not None
+    mapping = best[1]
+    body = substitute(lits, mapping)
     anchoring = tuple(sorted((v, o) for o, v in mapping.items()))
     return body, anchoring
 
@@ -154,8 +217,28 @@ class LogicalForm:
     def of(cls, entry: LexicalEntry, mapping: Mapping[str, str]) -> LogicalForm:
         return cls(entry, tuple(sorted(mapping.items())))
 
-    @property
+    @classmethod
+    def from_postcondition(
+        cls,
+        verb: str,
+        post: Iterable[Literal],
+        *,
+        anchored: bool = False,
+        source: str = "search",
+        origin: str = "",
+    ) -> LogicalForm:
+        """The form whose ground postcondition is ``post``: its generalization mapped back.
+
+        With ``anchored=False`` (the default, as for entries born at test time) the entry has
+        an empty anchoring ξ while the mapping ξi still names the objects of ``post``.
+        """
+        body, anchoring = generalize(post)
+        entry = LexicalEntry(verb, body, anchoring if anchored else (), source, origin)
+        return cls(entry, anchoring)
+
+    @cached_property
     def postcondition(self) -> Postcondition:
+        # Cached: features read it many times per candidate (not a field: no effect on ==).
         return self.entry.ground(dict(self.mapping))
 
     @property
@@ -176,7 +259,10 @@ _LIT_RE = re.compile(r"(!|not\s+)?\s*(\([^()]*\))")
 
 
 def parse_postcondition(text: str) -> Postcondition:
-    """Parse ``(On A B) & !(Grasping Robot A)``; raises ``ValueError`` on malformed text."""
+    """Parse ``(On A B) & !(Grasping Robot ?v0)``; raises ``ValueError`` on malformed text.
+
+    Arguments may be objects or variables, so entry bodies parse as well.
+    """
     text = text.strip()
     if text in ("", "true"):
         return frozenset()
@@ -185,8 +271,19 @@ def parse_postcondition(text: str) -> Postcondition:
         m = _LIT_RE.fullmatch(part.strip())
         if not m:
             raise ValueError(f"not a literal: {part.strip()!r} (write (Pred a b) or !(Pred a b))")
-        out.add(Literal(Atom.parse(m.group(2)), positive=not m.group(1)))
+        out.add(Literal(_parse_atom(m.group(2)), positive=not m.group(1)))
     return frozenset(out)
+
+
+# Like Atom.parse, but arguments may also be variables (``?v0``), so entry bodies parse too.
+_ATOM_VAR_RE = re.compile(r"^\(\s*([A-Za-z][\w-]*)((?:\s+\??[\w.-]+)*)\s*\)$")
+
+
+def _parse_atom(text: str) -> Atom:
+    m = _ATOM_VAR_RE.match(text.strip())
+    if not m:
+        raise ValueError(f"not an atom: {text.strip()!r}")
+    return Atom(m.group(1), tuple(m.group(2).split()))
 
 
 def changed_postcondition(before: frozenset[Atom], after: frozenset[Atom]) -> Postcondition:

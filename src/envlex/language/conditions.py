@@ -1,0 +1,267 @@
+"""Conditions of conditional nodes: *if/when/once/after* (branching) and *until* (temporal).
+
+A condition is read as a postcondition with at most one existential variable ``?x``: the
+subject description restricts ``?x`` ("the water in the pot is boiling" → ∃?x:water.
+boiling(?x)); a second argument, if any, is a description named by its words ("the pot is in
+the sink" → ∃?x:pot. in(?x, sink)). Mapping the predicate words to the simulator's state names
+is left to whoever evaluates the condition; :func:`default_condition_holds` is a small
+word-matching evaluator that answers ``None`` (unknown) when it cannot tell.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from envlex.language.clause import PRONOUNS, Description
+from envlex.world.environment import Environment, category_of
+
+#: Connectives that open a branching condition (the then-branch is taken when it holds).
+BRANCHING: frozenset[str] = frozenset({"if", "when", "whenever", "once", "after", "unless", "soon"})
+#: Connectives that open a temporal condition on the preceding frame ("pour until full").
+TEMPORAL: frozenset[str] = frozenset({"until", "till", "til", "untill"})
+
+_AUX = frozenset(
+    {
+        "is",
+        "are",
+        "was",
+        "were",
+        "be",
+        "been",
+        "being",
+        "am",
+        "becomes",
+        "become",
+        "gets",
+        "get",
+        "has",
+        "have",
+        "had",
+        "starts",
+        "start",
+        "begins",
+        "looks",
+        "seems",
+        "feels",
+    }
+)
+_DETS = frozenset(
+    {
+        "the",
+        "a",
+        "an",
+        "some",
+        "any",
+        "all",
+        "every",
+        "each",
+        "this",
+        "that",
+        "these",
+        "those",
+        "its",
+        "their",
+        "your",
+        "my",
+        "our",
+        "his",
+        "her",
+        "no",
+        "enough",
+    }
+)
+_PEOPLE = frozenset({"you", "i", "we", "they", "he", "she", "someone", "people", "guests"})
+_PREPS = frozenset(
+    {
+        "in",
+        "into",
+        "on",
+        "onto",
+        "inside",
+        "near",
+        "at",
+        "under",
+        "over",
+        "above",
+        "below",
+        "beside",
+        "behind",
+        "with",
+        "of",
+        "to",
+        "from",
+        "by",
+        "next",
+        "within",
+        "around",
+    }
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Condition:
+    """The condition of a conditional node, as a postcondition over one variable ``?x``.
+
+    ``kind`` is the connective (``if``, ``when``, ``once``, ``after``, ``until``, ...);
+    ``predicate`` the lemma of the state, adjective or verb word ("boil", "full", "on");
+    ``relation`` a spatial word linking ``?x`` to ``obj`` ("in" for "is in the sink").
+    """
+
+    kind: str
+    text: str
+    subject: Description | None = None
+    predicate: str = ""
+    obj: Description | None = None
+    relation: str = ""
+    negated: bool = False
+
+    @property
+    def temporal(self) -> bool:
+        """Whether this is an *until* condition (repeat the frame until it holds)."""
+        return self.kind in TEMPORAL
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        """The existential variables: ``("?x",)`` when there is a subject, else ``()``."""
+        return ("?x",) if self.subject is not None else ()
+
+    def postcondition(self) -> str:
+        """The condition as a readable formula, e.g. ``exists ?x:water. (boiling ?x)``."""
+        arg = "?x" if self.subject is not None else ""
+        if self.relation and self.obj is not None:
+            body = f"({self.relation} {arg or '_'} {self.obj.head})"
+        elif self.obj is not None:
+            body = f"({self.predicate} {arg or '_'} {self.obj.head})".replace("  ", " ")
+        else:
+            body = f"({self.predicate} {arg})".replace(" )", ")")
+        if self.negated:
+            body = f"!{body}"
+        if self.subject is None:
+            return body
+        return f"exists ?x:{self.subject.head}. {body}"
+
+
+def _description(words: Sequence[str]) -> Description | None:
+    # "the water in the pot": the description is the phrase before the preposition.
+    cut = next((i for i, w in enumerate(words) if w in _PREPS and i > 0), len(words))
+    ws = [w for w in words[:cut] if w not in _DETS and re.match(r"[^\W\d_]", w)]
+    if not ws:
+        return None
+    return Description(" ".join(ws), ws[-1], tuple(ws[:-1]))
+
+
+def parse_condition(kind: str, words: Sequence[str]) -> Condition:
+    """Read the words after a connective (lower-cased tokens) into a :class:`Condition`.
+
+    Patterns, tried in order: ``there is/are X [prep Y]``; ``SUBJ aux [not] PRED [prep Y]``;
+    ``SUBJ VERB [Y]`` ("it reaches the top"); a bare predicate ("boiling", "full").
+    Never raises: an unrecognised condition keeps its text and an empty predicate.
+    """
+    from envlex.language.lexical import lemma
+
+    ws = [w for w in words if re.match(r"[^\W_]", w)]
+    text = " ".join(ws)
+    negated = any(w in {"not", "no", "n't", "never", "isn't", "aren't"} for w in ws)
+    ws = [
+        w
+        for w in ws
+        if w
+        not in {
+            "not",
+            "never",
+            "isn't",
+            "aren't",
+            "really",
+            "fully",
+            "completely",
+            "almost",
+            "already",
+            "still",
+        }
+    ]
+    if not ws:
+        return Condition(kind, text)
+    if ws[0] == "there" and len(ws) > 1 and ws[1] in _AUX:
+        rest = ws[2:]
+        cut = next((i for i, w in enumerate(rest) if w in _PREPS), len(rest))
+        subj = _description(rest[:cut])
+        obj = _description(rest[cut + 1 :]) if cut < len(rest) else None
+        rel = rest[cut] if cut < len(rest) else ""
+        return Condition(kind, text, subj, "exist", obj, rel, negated)
+    aux = next((i for i, w in enumerate(ws) if w in _AUX), None)
+    if aux is not None and aux > 0:
+        subj = _description(ws[:aux])
+        rest = ws[aux + 1 :]
+        while rest and rest[0] in _AUX:
+            rest = rest[1:]
+        if rest and rest[0] in _PREPS:
+            return Condition(kind, text, subj, rest[0], _description(rest[1:]), rest[0], negated)
+        cut = next((i for i, w in enumerate(rest) if w in _PREPS), len(rest))
+        pred_words = [w for w in rest[:cut] if w not in _DETS]
+        pred = lemma(pred_words[-1], "v") if pred_words else ""
+        obj = _description(rest[cut + 1 :]) if cut < len(rest) else None
+        rel = rest[cut] if cut < len(rest) and obj is not None else ""
+        return Condition(kind, text, subj, pred, obj, rel, negated)
+    # SUBJ VERB [OBJ]: the verb is the first word after a noun phrase that morphy reads as
+    # an inflected verb ("boils", "reaches") or that follows a pronoun subject.
+    for i in range(1, len(ws)):
+        w = ws[i]
+        base = lemma(w, "v")
+        if base != w or ws[i - 1] in PRONOUNS or ws[i - 1] in {"you", "i", "we", "they"}:
+            subj = _description(ws[:i])
+            if subj is not None and subj.head in _PEOPLE:
+                subj = None  # "if you find any": no object variable for the addressee
+            obj = _description([x for x in ws[i + 1 :] if x not in _PREPS])
+            return Condition(kind, text, subj, base, obj, "", negated)
+    # A bare predicate or gerund clause: "boiling", "cleaning the plates".
+    pred = lemma(ws[0], "v")
+    return Condition(kind, text, None, pred, _description(ws[1:]), "", negated)
+
+
+#: Predicate words → substrings of state names they can mean, for the default evaluator.
+_STATE_WORDS: dict[str, tuple[str, ...]] = {
+    "on": ("ison",),
+    "off": ("ison",),
+    "open": ("isopen",),
+    "close": ("isopen",),
+    "closed": ("isopen",),
+    "full": ("water", "coffee"),
+    "fill": ("water", "coffee"),
+    "empty": ("water", "coffee"),
+}
+_NEGATIVE = frozenset({"off", "close", "closed", "empty"})
+
+
+def default_condition_holds(condition: Condition, env: Environment) -> bool | None:
+    """A word-matching evaluator: ``True``/``False`` when the environment decides, else ``None``.
+
+    Objects are candidates for ``?x`` when their category contains the subject's head word
+    (any object for an anaphor); a predicate word is matched against their state names.
+    """
+    subj = condition.subject
+    if subj is None or not condition.predicate:
+        return None
+    head = subj.head.lower()
+    cands = [
+        o.name
+        for o in env.objects
+        if subj.anaphor or head.rstrip("s") and head.rstrip("s") in category_of(o.name).lower()
+    ]
+    if not cands:
+        return None
+    if condition.predicate == "exist" and not condition.relation:
+        return not condition.negated
+    keys = _STATE_WORDS.get(condition.predicate)
+    if keys is None:
+        word = condition.predicate.lower()
+        keys = (word,) if len(word) > 2 else ()
+        # A predicate no state name of this environment can mean is unknown, not false.
+        every = {s.lower() for a in env.atoms if a.pred == "state" for s in a.args[1:]}
+        if not keys or not any(k in s for k in keys for s in every):
+            return None
+    found = any(any(k in s.lower() for k in keys for s in env.states(name)) for name in cands)
+    if condition.predicate in _NEGATIVE:
+        found = not found
+    return found != condition.negated

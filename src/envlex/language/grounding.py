@@ -1,0 +1,620 @@
+"""Grounding: the correlation ρ(ω, o) ∈ [0, 1] between an object description and an object.
+
+Five sources of evidence, each a score in [0, 1] (Section 5 of the paper):
+
+``category``
+    the description's words against the object's name split into words
+    (``BagOfChips_1`` -> bag of chips, ``StoveFire_2`` -> stove fire), on lemmas;
+``state``
+    metonymy: "coffee" names an object whose state has ``Coffee``, "water" one with ``Water``;
+``wordnet``
+    WordNet 3.0 synonymy and hyponymy (couch ~ loveseat, pot ~ kettle), Wu-Palmer otherwise;
+``alignment``
+    ``P(category | head word)`` from an IBM model trained on the training texts against
+    the objects their aligned segments touch (:mod:`envlex.language.alignment`);
+``recency``
+    the last position of the object among the objects touched so far, divided by their
+    number: for anaphors (it, them) and, with its own weight, for nouns; and for anaphors
+    also whether the robot holds the object (``(Grasping Robot o)``), the last one grasped.
+
+They are combined by a noisy-or, ``ρ = 1 - Π_k (1 - w_k f_k)`` with ``w_k ∈ [0, 1]``, so ρ
+stays in [0, 1] and rises with each piece of evidence. The weights are tuned on training
+texts only: features of every training argument are computed with alignments trained on
+the other folds (5-fold cross-validation by text, seeded), and a deterministic coordinate
+ascent over a 0.05 grid maximizes top-1 + ½ top-3 accuracy against the touched objects.
+"""
+
+from __future__ import annotations
+
+import difflib
+import random
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
+from typing import Any
+
+import numpy as np
+
+from envlex.errors import InputError
+from envlex.language.alignment import (
+    WordAlignment,
+    alignment_pairs,
+    description_key,
+    touched_objects,
+    train_alignment,
+)
+from envlex.language.clause import Description
+from envlex.language.lexical import lemma, synsets, words
+from envlex.world.action import Action
+from envlex.world.environment import ROBOT, Environment, category_of
+from envlex.world.veil import Example
+
+#: The grounding sources, in the order ablations list them.
+SOURCES: tuple[str, ...] = ("category", "state", "wordnet", "alignment", "recency")
+
+#: The combined features and the source each belongs to.
+FEATURES: tuple[str, ...] = (
+    "category",
+    "state",
+    "wordnet",
+    "alignment",
+    "recency_anaphor",
+    "recency_noun",
+    "held_anaphor",
+)
+FEATURE_SOURCE: Mapping[str, str] = {
+    "category": "category",
+    "state": "state",
+    "wordnet": "wordnet",
+    "alignment": "alignment",
+    "recency_anaphor": "recency",
+    "recency_noun": "recency",
+    "held_anaphor": "recency",
+}
+
+#: Weights of :meth:`Grounder.untrained`: hand-set, a category match above a state match.
+DEFAULT_WEIGHTS: Mapping[str, float] = {
+    "category": 0.85,
+    "state": 0.6,
+    "wordnet": 0.3,
+    "alignment": 0.85,
+    "recency_anaphor": 0.5,
+    "recency_noun": 0.15,
+    "held_anaphor": 0.5,
+}
+
+#: A score below this counts as "no evidence" (``best`` returns ``None``).
+EPSILON = 1e-6
+
+#: WordNet lexicographer files of things a household object can be (others are senses such
+#: as ``pot`` = marijuana or ``chip`` = poker chip that only add spurious matches).
+_WN_LEXNAMES = frozenset({"noun.artifact", "noun.food", "noun.substance", "noun.object"})
+
+#: Words in state names that say nothing about what an object holds (``TapIsOn``, ``HasChips``).
+_STATE_STOP = frozenset({"is", "has", "on", "off", "open", "left", "right", "door", "dispenser"})
+
+#: Words in descriptions and names that carry no category.
+_STOP = frozenset({"the", "a", "an", "of", "some", "all", "to", "and", "with", "from", "in", "on"})
+
+_CAMEL = re.compile(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|\d+")
+
+_GRID = tuple(round(0.05 * i, 2) for i in range(21))
+_FOLDS = 5
+
+
+# --------------------------------------------------------------------------- context
+
+
+@dataclass(frozen=True)
+class GroundingContext:
+    """What grounding knows of the past: objects touched by actions so far, oldest first.
+
+    One entry per action object occurrence (``grasp Cup; keep Cup On Table`` gives
+    ``("Cup", "Cup", "Table")``).
+    """
+
+    recent: tuple[str, ...] = ()
+
+    @classmethod
+    def from_actions(cls, actions: Iterable[Action]) -> GroundingContext:
+        """The context after ``actions`` (the Robot left out)."""
+        return cls(tuple(o for a in actions for o in a.objects if o != ROBOT))
+
+    @cached_property
+    def recency(self) -> Mapping[str, float]:
+        """``(last position + 1) / len(recent)`` for each object in ``recent``: 1 for the latest."""
+        n = len(self.recent)
+        return {o: (i + 1) / n for i, o in enumerate(self.recent)}
+
+
+# --------------------------------------------------------------------------- names
+
+
+def split_camel(name: str) -> tuple[str, ...]:
+    """Lower-cased words of a CamelCase name, digits dropped: ``TapIsOn`` -> tap, is, on."""
+    return tuple(w.lower() for w in _CAMEL.findall(name) if not w.isdigit())
+
+
+@dataclass(frozen=True)
+class NameWords:
+    """An object name read as words: ``BagOfChips_1`` -> bag of chip (lemmas)."""
+
+    words: tuple[str, ...]
+    heads: frozenset[str]  # the last word, and the words around "of" (bag of chips)
+    content: frozenset[str]
+    compound: str  # all words joined: "bagofchip"; compared with "icecream", "tv"
+    wn_forms: tuple[str, ...]  # forms looked up in WordNet: heads and "coffee_table"
+
+
+@lru_cache(maxsize=4096)
+def name_words(name: str) -> NameWords:
+    """The words of object ``name``'s category (cached per name)."""
+    ws = tuple(lemma(w) for w in split_camel(category_of(name)))
+    if not ws:
+        return NameWords((), frozenset(), frozenset(), "", ())
+    heads = {ws[-1]}
+    if "of" in ws:  # "bag of chips": people say either "bag" or "chips"
+        k = ws.index("of")
+        heads.update(ws[max(k - 1, 0) : k] + ws[k + 1 : k + 2])
+    content = frozenset(w for w in ws if w not in _STOP)
+    forms = sorted(heads)
+    if len(content) > 1:
+        forms.append("_".join(w for w in ws))
+    return NameWords(ws, frozenset(heads) - _STOP, content, "".join(ws), tuple(forms))
+
+
+@dataclass(frozen=True)
+class DescWords:
+    """A description read as words: the head's lemma, modifier lemmas, all words joined."""
+
+    head: str
+    modifiers: tuple[str, ...]
+    compound: str
+    anaphor: bool
+
+
+@lru_cache(maxsize=65536)
+def _desc_words(text: str, head: str, modifiers: tuple[str, ...], anaphor: bool) -> DescWords:
+    hk = description_key(Description(text, head, modifiers))
+    mods = tuple(lemma(w) for m in modifiers for w in words(m) if w not in _STOP)
+    return DescWords(hk, mods, "".join((*mods, hk)), anaphor)
+
+
+def desc_words(desc: Description) -> DescWords:
+    """The words of ``desc`` (cached per description text)."""
+    return _desc_words(desc.text, desc.head, desc.modifiers, desc.anaphor)
+
+
+# --------------------------------------------------------------------------- sources
+
+
+def category_score(d: DescWords, n: NameWords) -> float:
+    """Category match of description words against object-name words, in [0, 1].
+
+    1 when the words are the name ("ice cream" ~ IceCream, "tv" ~ Tv); 0.8 for the name's
+    head ("table" ~ CoffeeTable), up to 1 with matching modifiers; 0.4 for another word
+    of the name ("tv" ~ TvPowerButton); 0.5 for a near spelling ("xbxo" ~ Xbox).
+    """
+    h = d.head
+    if not h or d.anaphor or not n.words:
+        return 0.0
+    if h == n.compound or (d.compound == n.compound and d.modifiers):
+        return 1.0
+    others = n.content - {h}
+    bonus = (len(others & set(d.modifiers)) / len(others)) if others else 0.0
+    if h in n.heads or (len(h) >= 4 and n.compound.endswith(h)):  # "Studytable"
+        return 0.8 + 0.2 * bonus
+    if h in n.content:
+        return 0.4 + 0.2 * bonus
+    if (
+        len(h) >= 4
+        and max(difflib.SequenceMatcher(None, h, f).ratio() for f in (*n.heads, n.compound)) >= 0.75
+    ):
+        return 0.5
+    return 0.0
+
+
+@lru_cache(maxsize=4096)
+def _state_words(state: str) -> frozenset[str]:
+    ws = [w for w in split_camel(state) if w not in _STATE_STOP]
+    out = {lemma(w) for w in ws}
+    if len(ws) > 1:
+        out.add("".join(ws))
+    return frozenset(out)
+
+
+@lru_cache(maxsize=65536)
+def state_score(d: DescWords, states: frozenset[str]) -> float:
+    """State metonymy in [0, 1]: 1 when the head names a state of the object ("coffee" ~ Coffee),
+    0.5 when only a modifier does ("coffee mug")."""
+    if not d.head or d.anaphor or not states:
+        return 0.0
+    sw: set[str] = set()
+    for s in states:
+        sw |= _state_words(s)
+    if d.head in sw or d.compound in sw:
+        return 1.0
+    if any(m in sw for m in d.modifiers):
+        return 0.5
+    return 0.0
+
+
+@lru_cache(maxsize=8192)
+def _wn_synsets(word: str) -> tuple[Any, ...]:
+    return tuple(s for s in synsets(word) if s.lexname() in _WN_LEXNAMES)
+
+
+@lru_cache(maxsize=8192)
+def _ancestors(word: str) -> Mapping[Any, int]:
+    """Hypernym ancestors of the word's senses with their least distance (the senses at 0)."""
+    out: dict[Any, int] = {}
+    for s in _wn_synsets(word):
+        for a, dist in s.hypernym_distances():
+            if dist < out.get(a, 99):
+                out[a] = dist
+    return out
+
+
+@lru_cache(maxsize=65536)
+def wordnet_similarity(a: str, b: str) -> float:
+    """WordNet relatedness of two nouns in [0, 1], over household senses only.
+
+    1 for synonyms (a shared synset: couch ~ sofa); ``1 - 0.1 d`` when a sense of ``b`` is a
+    hyponym of one of ``a`` at distance ``d ≤ 4`` (couch -> loveseat 0.9); ``0.8 - 0.1 d``
+    for the reverse (``d ≤ 3``, the word more specific than the name); otherwise
+    Wu-Palmer similarity above 0.7, rescaled to at most 0.5. 0 for identical or unknown words.
+    """
+    if a == b or not a or not b:
+        return 0.0
+    sa, sb = _wn_synsets(a), _wn_synsets(b)
+    if not sa or not sb:
+        return 0.0
+    if set(sa) & set(sb):
+        return 1.0
+    best = 0.0
+    anc_b, anc_a = _ancestors(b), _ancestors(a)
+    d_down = min((anc_b[s] for s in sa if s in anc_b), default=99)
+    if d_down <= 4:
+        best = 1.0 - 0.1 * d_down
+    d_up = min((anc_a[s] for s in sb if s in anc_a), default=99)
+    if d_up <= 3:
+        best = max(best, 0.8 - 0.1 * d_up)
+    if best == 0.0:
+        wup = max((x.wup_similarity(y) or 0.0) for x in sa for y in sb)
+        if wup > 0.7:
+            best = 0.5 * (wup - 0.7) / 0.3
+    return best
+
+
+def wordnet_score(d: DescWords, n: NameWords) -> float:
+    """Best :func:`wordnet_similarity` of the head against the name's WordNet forms."""
+    if not d.head or d.anaphor:
+        return 0.0
+    return max((wordnet_similarity(d.head, f) for f in n.wn_forms), default=0.0)
+
+
+# --------------------------------------------------------------------------- the grounder
+
+
+@lru_cache(maxsize=512)
+def _object_states(env: Environment) -> Mapping[str, frozenset[str]]:
+    out: dict[str, set[str]] = {}
+    for a in env.atoms:
+        if a.pred == "state":
+            out.setdefault(a.args[0], set()).add(a.args[1])
+    return {k: frozenset(v) for k, v in out.items()}
+
+
+@lru_cache(maxsize=512)
+def _held_objects(env: Environment) -> frozenset[str]:
+    # The object in the robot's hand was the last one grasped: "it" often means it.
+    return frozenset(a.args[1] for a in env.atoms if a.pred == "Grasping" and len(a.args) == 2)
+
+
+@dataclass(frozen=True, eq=False)  # identity equality and hashing: usable as a cache key
+class Grounder:
+    """ρ(ω, o) with fitted weights and word alignments (see the module docstring)."""
+
+    weights: Mapping[str, float]
+    alignment: WordAlignment
+    sources: frozenset[str] = frozenset(SOURCES)
+    seed: int = 13
+    _static: dict[tuple[DescWords, str], tuple[float, float, float]] = field(
+        default_factory=dict, compare=False, repr=False
+    )
+
+    # ---------------------------------------------------------------- fitting
+
+    @classmethod
+    def fit(
+        cls,
+        examples: Sequence[Example],
+        *,
+        seed: int = 13,
+        sources: Iterable[str] | None = None,
+        model: str = "ibm1",
+        iterations: int = 10,
+    ) -> Grounder:
+        """Fit on training examples: alignments on all of them, weights by cross-validation."""
+        srcs = _check_sources(sources)
+        return GroundingTrainer(examples, seed=seed, model=model, iterations=iterations).grounder(
+            srcs
+        )
+
+    @classmethod
+    def untrained(
+        cls, weights: Mapping[str, float] | None = None, sources: Iterable[str] | None = None
+    ) -> Grounder:
+        """A grounder without learned alignments, with :data:`DEFAULT_WEIGHTS` (or ``weights``):
+        for demos and tests when no training texts are at hand."""
+        return cls(dict(weights or DEFAULT_WEIGHTS), WordAlignment({}), _check_sources(sources))
+
+    def without(self, source: str) -> Grounder:
+        """The same fitted model with ``source`` switched off (for ablations)."""
+        _check_sources([source])
+        return Grounder(
+            self.weights, self.alignment, self.sources - {source}, self.seed, self._static
+        )
+
+    # ---------------------------------------------------------------- scoring
+
+    def features(
+        self, desc: Description, obj: str, env: Environment, ctx: GroundingContext | None = None
+    ) -> tuple[float, ...]:
+        """The feature values of :data:`FEATURES` for ``(desc, obj)``, all sources on."""
+        d = desc_words(desc)
+        static = self._static.get((d, obj))
+        if static is None:
+            n = name_words(obj)
+            al = 0.0 if d.anaphor else self.alignment.normalized(d.head, category_of(obj))
+            static = self._static[(d, obj)] = (category_score(d, n), wordnet_score(d, n), al)
+        st = state_score(d, _object_states(env).get(obj, frozenset()))
+        rec = ctx.recency.get(obj, 0.0) if ctx is not None and ctx.recent else 0.0
+        if d.anaphor:
+            held = 1.0 if obj in _held_objects(env) else 0.0
+            return (static[0], st, static[1], static[2], rec, 0.0, held)
+        return (static[0], st, static[1], static[2], 0.0, rec, 0.0)
+
+    @cached_property
+    def _active(self) -> tuple[float, ...]:
+        return tuple(
+            float(self.weights.get(f, 0.0)) if FEATURE_SOURCE[f] in self.sources else 0.0
+            for f in FEATURES
+        )
+
+    def rho(
+        self, desc: Description, obj: str, env: Environment, ctx: GroundingContext | None = None
+    ) -> float:
+        """ρ(desc, obj) ∈ [0, 1] in environment ``env`` after the actions of ``ctx``."""
+        miss = 1.0
+        for w, f in zip(self._active, self.features(desc, obj, env, ctx), strict=True):
+            if w and f:
+                miss *= 1.0 - w * f
+        return 1.0 - miss
+
+    def rank(
+        self, desc: Description, env: Environment, ctx: GroundingContext | None = None
+    ) -> list[tuple[str, float]]:
+        """Every object of ``env`` with its ρ, best first, ties by name."""
+        scored = [(o.name, self.rho(desc, o.name, env, ctx)) for o in env.objects]
+        return sorted(scored, key=lambda kv: (-kv[1], kv[0]))
+
+    def best(
+        self, desc: Description, env: Environment, ctx: GroundingContext | None = None
+    ) -> str | None:
+        """The object of highest ρ, or ``None`` when no object has any evidence."""
+        ranked = self.rank(desc, env, ctx)
+        return ranked[0][0] if ranked and ranked[0][1] > EPSILON else None
+
+    # ---------------------------------------------------------------- saving
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able dict holding everything :meth:`from_json` needs."""
+        return {
+            "version": 1,
+            "sources": sorted(self.sources),
+            "seed": self.seed,
+            "weights": {f: self.weights.get(f, 0.0) for f in FEATURES},
+            "alignment": self.alignment.to_json(),
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> Grounder:
+        """Inverse of :meth:`to_json`; raises :class:`InputError` on a malformed dict."""
+        try:
+            weights = {str(k): float(v) for k, v in d["weights"].items()}
+            srcs = _check_sources(d.get("sources", SOURCES))
+            return cls(
+                weights, WordAlignment.from_json(d["alignment"]), srcs, int(d.get("seed", 13))
+            )
+        except (KeyError, AttributeError, TypeError, ValueError) as exc:
+            raise InputError(f"malformed grounder: {exc}") from None
+
+
+def _check_sources(sources: Iterable[str] | None) -> frozenset[str]:
+    if sources is None:
+        return frozenset(SOURCES)
+    srcs = frozenset(sources)
+    unknown = sorted(srcs - set(SOURCES))
+    if unknown:
+        raise InputError(
+            f"unknown grounding source(s) {', '.join(unknown)} (known: {', '.join(SOURCES)})"
+        )
+    return srcs
+
+
+# --------------------------------------------------------------------------- training data
+
+
+@dataclass(frozen=True)
+class GroundingItem:
+    """One argument to ground: a description in its clause's environment and context, with
+    the objects its demonstrated segment touches (the evaluation's targets)."""
+
+    example_id: int
+    clause: int
+    desc: Description
+    env: Environment
+    ctx: GroundingContext
+    touched: frozenset[str]
+    mapped: frozenset[str] = frozenset()  # corpus ``arg mapping`` candidates (noisy)
+
+
+def grounding_items(examples: Iterable[Example]) -> list[GroundingItem]:
+    """Every description of every clause whose aligned segment touches an object.
+
+    The environment is the one before the segment; the context holds the objects of all
+    demonstrated actions before it; "touched" are the objects named by the segment's
+    actions, the Robot left out.
+    """
+    out = []
+    for ex in examples:
+        for i, cc in enumerate(ex.clauses):
+            touched = frozenset(touched_objects(ex, i))
+            if not touched:
+                continue
+            before, _, _ = ex.segment(i)
+            start = min(cc.start, len(ex.demo.environments) - 1)
+            ctx = GroundingContext.from_actions(ex.demo.actions[:start])
+            for d in cc.clause.descriptions:
+                if not d.head:
+                    continue
+                mapped = frozenset(o for t, o in cc.arg_mapping if t == d.text)
+                out.append(GroundingItem(ex.id, i, d, before, ctx, touched, mapped))
+    return out
+
+
+@dataclass(frozen=True)
+class Scores:
+    """Top-1 / top-3 accuracy of a scorer over grounding items."""
+
+    arguments: int
+    top1: float
+    top3: float
+
+    def to_json(self) -> dict[str, float | int]:
+        return {
+            "arguments": self.arguments,
+            "top1": round(self.top1, 4),
+            "top3": round(self.top3, 4),
+        }
+
+
+class FeatureTable:
+    """Features of grounding items as padded arrays, for fast evaluation of weight vectors."""
+
+    def __init__(self, feats: list[np.ndarray], gold: list[np.ndarray]) -> None:
+        m = max((len(f) for f in feats), default=1)
+        n = len(feats)
+        self.x = np.zeros((n, m, len(FEATURES)))
+        self.valid = np.zeros((n, m), dtype=bool)
+        self.gold = np.zeros((n, m), dtype=bool)
+        for i, (f, g) in enumerate(zip(feats, gold, strict=True)):
+            self.x[i, : len(f)] = f
+            self.valid[i, : len(f)] = True
+            self.gold[i, : len(g)] = g
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def scores(self, weights: np.ndarray) -> Scores:
+        """Top-1 and top-3 accuracy of the noisy-or with ``weights`` (objects in name order)."""
+        if not len(self):
+            return Scores(0, 0.0, 0.0)
+        s = 1.0 - np.prod(1.0 - self.x * weights, axis=2)
+        s = np.where(self.valid, s, -1.0)
+        rows = np.arange(len(self))
+        top = np.argmax(s, axis=1)  # first maximum: ties go to the earlier name
+        top1 = self.gold[rows, top] & (s[rows, top] > EPSILON)
+        sg = np.where(self.gold, s, -2.0)
+        jg = np.argmax(sg, axis=1)  # the best-ranked gold object
+        vg = sg[rows, jg][:, None]
+        idx = np.arange(s.shape[1])[None, :]
+        rank = ((s > vg) | ((s == vg) & (idx < jg[:, None]))).sum(axis=1)
+        top3 = (rank < 3) & (vg[:, 0] > EPSILON)
+        return Scores(len(self), float(top1.mean()), float(top3.mean()))
+
+
+def item_table(
+    grounder: Grounder, items: Sequence[GroundingItem], gold: str = "touched"
+) -> FeatureTable:
+    """Features of ``items`` under ``grounder`` (objects in name order); ``gold`` is
+    ``touched`` or ``mapped`` (touched objects that the corpus arg mapping also names)."""
+    feats, golds = [], []
+    for it in items:
+        names = sorted(it.env.names)
+        feats.append(np.array([grounder.features(it.desc, o, it.env, it.ctx) for o in names]))
+        target = it.touched if gold == "touched" else it.touched & it.mapped
+        golds.append(np.array([o in target for o in names]))
+    return FeatureTable(feats, golds)
+
+
+def tune_weights(
+    table: FeatureTable, sources: Iterable[str], start: float = 0.5
+) -> dict[str, float]:
+    """Coordinate ascent over a 0.05 grid maximizing top-1 + ½ top-3 (deterministic).
+
+    Features of switched-off sources keep weight 0. A move is taken only when it improves
+    the objective, and on ties the smaller weight is kept, so the result is reproducible.
+    """
+    active = [k for k, f in enumerate(FEATURES) if FEATURE_SOURCE[f] in set(sources)]
+    w = np.zeros(len(FEATURES))
+    w[active] = start
+
+    def objective(v: np.ndarray) -> float:
+        sc = table.scores(v)
+        return sc.top1 + 0.5 * sc.top3
+
+    best = objective(w)
+    for _ in range(8):
+        improved = False
+        for k in active:
+            for g in _GRID:
+                if g == w[k]:
+                    continue
+                v = w.copy()
+                v[k] = g
+                val = objective(v)
+                if val > best + 1e-12:
+                    best, w, improved = val, v, True
+        if not improved:
+            break
+    return {f: float(w[k]) for k, f in enumerate(FEATURES)}
+
+
+class GroundingTrainer:
+    """Fits grounders on training examples, sharing the cross-validated features between
+    source subsets (so the ablations re-tune the weights without recomputing features)."""
+
+    def __init__(
+        self,
+        examples: Sequence[Example],
+        *,
+        seed: int = 13,
+        model: str = "ibm1",
+        iterations: int = 10,
+    ) -> None:
+        self.seed = seed
+        self.examples = list(examples)
+        self.alignment = train_alignment(
+            alignment_pairs(self.examples), model=model, iterations=iterations
+        )
+        ids = sorted({ex.id for ex in self.examples})
+        random.Random(seed).shuffle(ids)
+        fold_of = {i: k % _FOLDS for k, i in enumerate(ids)}
+        feats: list[np.ndarray] = []
+        golds: list[np.ndarray] = []
+        for k in range(_FOLDS if len(ids) > 1 else 1):
+            held = [ex for ex in self.examples if fold_of[ex.id] == k]
+            rest = [ex for ex in self.examples if fold_of[ex.id] != k] if len(ids) > 1 else held
+            fold_al = train_alignment(alignment_pairs(rest), model=model, iterations=iterations)
+            t = item_table(Grounder({}, fold_al, seed=seed), grounding_items(held))
+            feats += [t.x[i, t.valid[i]] for i in range(len(t))]
+            golds += [t.gold[i, t.valid[i]] for i in range(len(t))]
+        self.table = FeatureTable(feats, golds)
+
+    def grounder(self, sources: Iterable[str] | None = None) -> Grounder:
+        """A grounder using ``sources`` only, with weights tuned for that subset."""
+        srcs = _check_sources(sources)
+        return Grounder(tune_weights(self.table, srcs), self.alignment, srcs, self.seed)

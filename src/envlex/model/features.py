@@ -1,0 +1,489 @@
+"""The 16 features φ(c_i, z_{i-1}, z_i, e_i) of the CRF (the paper's Section 5).
+
+A candidate z_i is a logical form (a lexical entry with a mapping of its variables to objects
+of e_i). Features are small real numbers, mostly in [0, 1]:
+
+* ``source_search``: 1 when the candidate came from the environment-driven search, 0 when it
+  came from the lexicon (a bias that lets the model trade the two sources).
+* ``obj_precision`` / ``obj_recall``: how well the objects of z_i and the descriptions of c_i
+  correspond, through the grounding score ρ (precision: mean over objects of the best ρ of any
+  description; recall: mean over descriptions of the best ρ of any object).
+* eight logical-form probabilities ``p_{atom,pair}[_abs][_verb]``: the average probability that
+  a training postcondition contains each single literal / each pair of literals of z_i; with
+  objects reduced to their category (concrete) or to variables (abstract); over all training
+  postconditions or only those of the clause's verb.
+* ``anchor_similarity``: how alike the objects ξ_i maps the variables to are to the objects ξ
+  anchored them to where the entry was learned (same category 1, else half the Jaccard
+  similarity of the categories' affordances; 0 for unanchored entries).
+* ``relation_consistency``: share of the clause's spatial relation words (on, in, near, …)
+  matched by an ``On``/``In``/``Near`` literal between the objects the two descriptions ground to.
+* ``transition``: the average probability, from consecutive training clauses, that each
+  abstract literal of z_i follows each abstract literal of z_{i-1}.
+* ``env_false_share``: share of z_i's literals that do not hold in e_i (0 means z_i is a no-op).
+* ``env_plan_prior``: 1 / (1 + number of literals not holding in e_i), a prior that prefers
+  postconditions reached by short plans.
+
+``ENV_FEATURES`` names the features that read the current environment's state; the "no-env"
+system switches them off. The statistics come from the fit split only (:class:`FeatureStats`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any, Protocol
+
+import numpy as np
+
+from envlex.language.clause import Clause, Description
+from envlex.semantics.logical_form import CONSTANTS, LogicalForm
+from envlex.world.environment import Environment, Literal, category_of
+
+FEATURE_NAMES: tuple[str, ...] = (
+    "source_search",
+    "obj_precision",
+    "obj_recall",
+    "p_atom",
+    "p_atom_verb",
+    "p_atom_abs",
+    "p_atom_abs_verb",
+    "p_pair",
+    "p_pair_verb",
+    "p_pair_abs",
+    "p_pair_abs_verb",
+    "anchor_similarity",
+    "relation_consistency",
+    "transition",
+    "env_false_share",
+    "env_plan_prior",
+)
+
+#: Features that look at the truth values of the current environment e_i.
+ENV_FEATURES: tuple[str, ...] = ("env_false_share", "env_plan_prior")
+
+N_FEATURES = len(FEATURE_NAMES)
+INDEX: Mapping[str, int] = {n: i for i, n in enumerate(FEATURE_NAMES)}
+
+#: Relation words of the corpus parse and the predicate each one asks for.
+RELATION_PREDICATES: Mapping[str, str] = {
+    "on": "On",
+    "onto": "On",
+    "upon": "On",
+    "atop": "On",
+    "over": "On",
+    "top": "On",
+    "in": "In",
+    "into": "In",
+    "inside": "In",
+    "within": "In",
+    "near": "Near",
+    "beside": "Near",
+    "by": "Near",
+    "next": "Near",
+    "to": "Near",
+    "at": "Near",
+}
+
+# Pairs are counted only among this many literals of a (possibly long) training postcondition.
+_MAX_PAIR_LITERALS = 24
+
+
+class GroundingLike(Protocol):
+    """What the features need of a grounder: ρ and the best object of a description."""
+
+    def rho(self, desc: Description, obj: str, env: Environment, ctx: Any = None) -> float: ...
+
+    def best(self, desc: Description, env: Environment, ctx: Any = None) -> str | None: ...
+
+
+def env_mask() -> np.ndarray:
+    """A 0/1 vector that is 0 exactly at the environment features."""
+    return np.array([0.0 if n in ENV_FEATURES else 1.0 for n in FEATURE_NAMES])
+
+
+# --------------------------------------------------------------------------- literal keys
+
+
+def _args_to(lit: Literal, fn: Callable[[str], str]) -> tuple[str, ...]:
+    a = lit.atom
+    if a.pred == "state":
+        return (fn(a.args[0]), *a.args[1:])
+    return tuple(fn(x) for x in a.args)
+
+
+@lru_cache(maxsize=1 << 16)
+def _category(name: str) -> str:
+    return name if name in CONSTANTS else category_of(name)
+
+
+@lru_cache(maxsize=1 << 18)
+def concrete_key(lit: Literal) -> str:
+    """A literal with objects reduced to their category: ``(On Kettle Sink)``."""
+    args = _args_to(lit, _category)
+    return ("" if lit.positive else "!") + "(" + " ".join((lit.atom.pred, *args)) + ")"
+
+
+def _abstract_args(lits: Sequence[Literal]) -> str:
+    numbering: dict[str, str] = {}
+
+    def var(x: str) -> str:
+        if x in CONSTANTS or x.startswith("?"):
+            return x if x in CONSTANTS else numbering.setdefault(x, f"?{len(numbering)}")
+        return numbering.setdefault(x, f"?{len(numbering)}")
+
+    parts = []
+    for lit in lits:
+        args = _args_to(lit, var)
+        parts.append(("" if lit.positive else "!") + "(" + " ".join((lit.atom.pred, *args)) + ")")
+    return " & ".join(parts)
+
+
+@lru_cache(maxsize=1 << 18)
+def abstract_key(lit: Literal) -> str:
+    """A literal with objects replaced by variables: ``(On ?0 ?1)``, ``(state ?0 IsOn)``."""
+    return _abstract_args((lit,))
+
+
+@lru_cache(maxsize=1 << 18)
+def concrete_pair_key(a: Literal, b: Literal) -> str:
+    ka, kb = concrete_key(a), concrete_key(b)
+    return f"{ka} & {kb}" if ka <= kb else f"{kb} & {ka}"
+
+
+@lru_cache(maxsize=1 << 18)
+def abstract_pair_key(a: Literal, b: Literal) -> str:
+    """Two literals over shared variables, canonical in order: ``(On ?0 ?1) & (In ?1 ?2)``."""
+    return min(_abstract_args((a, b)), _abstract_args((b, a)))
+
+
+def _pairs(
+    lits: Iterable[Literal], limit: int = _MAX_PAIR_LITERALS
+) -> list[tuple[Literal, Literal]]:
+    ordered = sorted(lits)[:limit]
+    return list(itertools.combinations(ordered, 2))
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def _default_verb_key(verb: str) -> str:
+    try:
+        from envlex.semantics.lexicon import verb_key
+    except ImportError:  # the lexicon module is optional for the features alone
+        return verb.lower()
+    return verb_key(verb)
+
+
+@dataclass(frozen=True)
+class PostInstance:
+    """A demonstrated postcondition of one training clause (and its position in the text)."""
+
+    verb: str
+    post: frozenset[Literal]
+    example: int | str = ""
+    index: int = 0
+
+
+def instances_from_examples(examples: Iterable[Any]) -> list[list[PostInstance]]:
+    """Per example, the non-empty changed postconditions of its aligned clauses, in text order.
+
+    Uses the lexicon's :func:`~envlex.semantics.lexicon.training_instances`, so the features
+    count exactly the instances the lexicon was induced from.
+    """
+    from envlex.semantics.lexicon import training_instances
+
+    by_example: dict[Any, list[PostInstance]] = {}
+    order: list[Any] = []
+    for ex in examples:
+        by_example[ex.id] = []
+        order.append(ex.id)
+    for inst in training_instances(list(examples)):
+        if inst.postcondition:
+            by_example[inst.example_id].append(
+                PostInstance(
+                    inst.clause.verb, inst.postcondition, inst.example_id, inst.clause_index
+                )
+            )
+    return [by_example[i] for i in order]
+
+
+@dataclass
+class FeatureStats:
+    """Counts from the fit split behind the probability, transition and anchoring features."""
+
+    n: int = 0
+    n_verb: Counter[str] = field(default_factory=Counter)
+    atom: Counter[str] = field(default_factory=Counter)
+    atom_abs: Counter[str] = field(default_factory=Counter)
+    pair: Counter[str] = field(default_factory=Counter)
+    pair_abs: Counter[str] = field(default_factory=Counter)
+    # verb-conditioned counts are keyed "verb\tkey"
+    atom_v: Counter[str] = field(default_factory=Counter)
+    atom_abs_v: Counter[str] = field(default_factory=Counter)
+    pair_v: Counter[str] = field(default_factory=Counter)
+    pair_abs_v: Counter[str] = field(default_factory=Counter)
+    trans: Counter[str] = field(default_factory=Counter)  # "prev\tnext" abstract literals
+    trans_prev: Counter[str] = field(default_factory=Counter)
+    affordances: dict[str, frozenset[str]] = field(default_factory=dict)  # by category
+    states: dict[str, frozenset[str]] = field(default_factory=dict)  # category -> state names
+
+    @classmethod
+    def build(
+        cls,
+        sequences: Iterable[Sequence[PostInstance]],
+        objects: Iterable[Any] = (),
+        verb_key: Callable[[str], str] = _default_verb_key,
+    ) -> FeatureStats:
+        """Count literals, pairs and transitions over the training postconditions."""
+        st = cls()
+        for seq in sequences:
+            prev_abs: set[str] | None = None
+            for inst in seq:
+                v = verb_key(inst.verb)
+                st.n += 1
+                st.n_verb[v] += 1
+                atoms = {concrete_key(lit) for lit in inst.post}
+                abss = {abstract_key(lit) for lit in inst.post}
+                pairs = _pairs(inst.post)
+                cp = {concrete_pair_key(a, b) for a, b in pairs}
+                ap = {abstract_pair_key(a, b) for a, b in pairs}
+                for keys, c, cv in (
+                    (atoms, st.atom, st.atom_v),
+                    (abss, st.atom_abs, st.atom_abs_v),
+                    (cp, st.pair, st.pair_v),
+                    (ap, st.pair_abs, st.pair_abs_v),
+                ):
+                    c.update(keys)
+                    cv.update(f"{v}\t{k}" for k in keys)
+                if prev_abs is not None:
+                    st.trans_prev.update(prev_abs)
+                    st.trans.update(f"{a}\t{b}" for a in prev_abs for b in abss)
+                prev_abs = abss
+        affs: dict[str, set[str]] = {}
+        for o in objects:
+            affs.setdefault(category_of(o.name), set()).update(o.affordances)
+        st.affordances = {k: frozenset(v) for k, v in affs.items()}
+        return st
+
+    @classmethod
+    def from_examples(
+        cls, examples: Sequence[Any], verb_key: Callable[[str], str] = _default_verb_key
+    ) -> FeatureStats:
+        """Statistics of the given (fit-split) training examples (and their state names)."""
+        from envlex.semantics.lexicon import (
+            instance_environments,
+            state_catalog,
+            training_instances,
+        )
+
+        objs = [o for ex in examples for o in ex.demo.objects]
+        st = cls.build(instances_from_examples(examples), objs, verb_key)
+        st.states = state_catalog(instance_environments(training_instances(list(examples))))
+        return st
+
+    # ------------------------------------------------------------------ probabilities
+
+    def prob(self, table: str, key: str, verb: str | None = None) -> float:
+        """Share of training postconditions (of ``verb`` if given) containing ``key``."""
+        if verb is None:
+            return getattr(self, table)[key] / self.n if self.n else 0.0
+        nv = self.n_verb.get(verb, 0)
+        return getattr(self, table + "_v")[f"{verb}\t{key}"] / nv if nv else 0.0
+
+    def transition(self, prev: str, nxt: str) -> float:
+        """P(abstract literal ``nxt`` in z_i | ``prev`` in z_{i-1}), add-one smoothed."""
+        return (self.trans[f"{prev}\t{nxt}"]) / (self.trans_prev[prev] + 1.0)
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"n": self.n}
+        for name in (
+            "n_verb",
+            "atom",
+            "atom_abs",
+            "pair",
+            "pair_abs",
+            "atom_v",
+            "atom_abs_v",
+            "pair_v",
+            "pair_abs_v",
+            "trans",
+            "trans_prev",
+        ):
+            out[name] = dict(getattr(self, name))
+        out["affordances"] = {k: sorted(v) for k, v in self.affordances.items()}
+        out["states"] = {k: sorted(v) for k, v in self.states.items()}
+        return out
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> FeatureStats:
+        st = cls(n=int(data["n"]))
+        for name in (
+            "n_verb",
+            "atom",
+            "atom_abs",
+            "pair",
+            "pair_abs",
+            "atom_v",
+            "atom_abs_v",
+            "pair_v",
+            "pair_abs_v",
+            "trans",
+            "trans_prev",
+        ):
+            setattr(st, name, Counter(data.get(name, {})))
+        st.affordances = {k: frozenset(v) for k, v in data.get("affordances", {}).items()}
+        st.states = {k: frozenset(v) for k, v in data.get("states", {}).items()}
+        return st
+
+
+# --------------------------------------------------------------------------- per clause
+
+
+@dataclass
+class ClauseContext:
+    """Everything the features of one clause read, with a cache of ρ and best objects."""
+
+    clause: Clause
+    env: Environment
+    grounder: GroundingLike
+    gctx: Any = None
+    verb: str = ""
+    _rho: dict[tuple[int, str], float] = field(default_factory=dict, repr=False)
+    _best: dict[int, str | None] = field(default_factory=dict, repr=False)
+
+    def rho(self, d: int, obj: str) -> float:
+        key = (d, obj)
+        if key not in self._rho:
+            desc = self.clause.descriptions[d]
+            self._rho[key] = float(self.grounder.rho(desc, obj, self.env, self.gctx))
+        return self._rho[key]
+
+    def best(self, d: int) -> str | None:
+        if d not in self._best:
+            self._best[d] = self.grounder.best(self.clause.descriptions[d], self.env, self.gctx)
+        return self._best[d]
+
+
+def _mean(xs: Sequence[float]) -> float:
+    return sum(xs) / len(xs) if xs else 0.0
+
+
+def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:
+    objs = [o for o in lf.objects if o not in CONSTANTS]
+    nd = len(cc.clause.descriptions)
+    if not objs or not nd:
+        return 0.0, 0.0
+    table = [[cc.rho(d, o) for o in objs] for d in range(nd)]
+    precision = _mean([max(table[d][j] for d in range(nd)) for j in range(len(objs))])
+    recall = _mean([max(row) for row in table])
+    return precision, recall
+
+
+def _prob_features(post: frozenset[Literal], verb: str, st: FeatureStats) -> list[float]:
+    lits = sorted(post)
+    if not lits:
+        return [0.0] * 8
+    ck = [concrete_key(x) for x in lits]
+    ak = [abstract_key(x) for x in lits]
+    pairs = _pairs(lits, limit=len(lits))
+    if pairs:
+        cpk = [concrete_pair_key(a, b) for a, b in pairs]
+        apk = [abstract_pair_key(a, b) for a, b in pairs]
+        pt, pat = "pair", "pair_abs"
+    else:  # a single literal is its own (only) conjunction of at most two atoms
+        cpk, apk, pt, pat = ck, ak, "atom", "atom_abs"
+    return [
+        _mean([st.prob("atom", k) for k in ck]),
+        _mean([st.prob("atom", k, verb) for k in ck]),
+        _mean([st.prob("atom_abs", k) for k in ak]),
+        _mean([st.prob("atom_abs", k, verb) for k in ak]),
+        _mean([st.prob(pt, k) for k in cpk]),
+        _mean([st.prob(pt, k, verb) for k in cpk]),
+        _mean([st.prob(pat, k) for k in apk]),
+        _mean([st.prob(pat, k, verb) for k in apk]),
+    ]
+
+
+def _anchor_similarity(lf: LogicalForm, st: FeatureStats) -> float:
+    anchor = lf.entry.anchor
+    if not anchor:
+        return 0.0
+    sims = []
+    for v, o in lf.mapping:
+        a = anchor.get(v)
+        if a is None:
+            continue
+        ca, co = category_of(a), category_of(o)
+        if ca == co:
+            sims.append(1.0)
+            continue
+        fa, fo = st.affordances.get(ca, frozenset()), st.affordances.get(co, frozenset())
+        union = fa | fo
+        sims.append(0.5 * len(fa & fo) / len(union) if union else 0.0)
+    return _mean(sims)
+
+
+def _relation_consistency(post: frozenset[Literal], cc: ClauseContext) -> float:
+    rels = [r for r in cc.clause.relations if r.word in RELATION_PREDICATES]
+    if not rels:
+        return 0.0
+    positive = {(lit.atom.pred, lit.atom.args) for lit in post if lit.positive}
+    hits = 0
+    for r in rels:
+        if r.left >= len(cc.clause.descriptions) or r.right >= len(cc.clause.descriptions):
+            continue
+        a, b = cc.best(r.left), cc.best(r.right)
+        if a is not None and b is not None and (RELATION_PREDICATES[r.word], (a, b)) in positive:
+            hits += 1
+    return hits / len(rels)
+
+
+def _transition(post: frozenset[Literal], prev: LogicalForm | None, st: FeatureStats) -> float:
+    if prev is None:
+        return 0.0
+    pk = {abstract_key(x) for x in prev.postcondition}
+    nk = {abstract_key(x) for x in post}
+    if not pk or not nk:
+        return 0.0
+    return _mean([st.transition(a, b) for a in pk for b in nk])
+
+
+def features(
+    lf: LogicalForm,
+    cc: ClauseContext,
+    stats: FeatureStats,
+    prev: LogicalForm | None = None,
+    source: str = "lexicon",
+) -> np.ndarray:
+    """φ for candidate ``lf`` of clause ``cc`` following ``prev`` (z_{i-1}); order FEATURE_NAMES."""
+    post = lf.postcondition
+    precision, recall = _correlation(lf, cc)
+    n_unsat = sum(1 for lit in post if not lit.holds(cc.env.atoms))
+    vec = [
+        1.0 if source == "search" else 0.0,
+        precision,
+        recall,
+        *_prob_features(post, cc.verb, stats),
+        _anchor_similarity(lf, stats),
+        _relation_consistency(post, cc),
+        _transition(post, prev, stats),
+        n_unsat / len(post) if post else 0.0,
+        1.0 / (1.0 + n_unsat),
+    ]
+    out = np.asarray(vec, dtype=float)
+    assert out.shape == (N_FEATURES,)
+    return out
+
+
+def describe(vec: np.ndarray, weights: np.ndarray | None = None) -> dict[str, float]:
+    """Feature values (or their contributions φ_k θ_k when ``weights`` is given) by name."""
+    vals = vec * weights if weights is not None else vec
+    return {
+        n: round(float(v), 4)
+        for n, v in zip(FEATURE_NAMES, vals, strict=True)
+        if not math.isclose(v, 0.0)
+    }

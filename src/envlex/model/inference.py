@@ -1,0 +1,338 @@
+"""Inference (Section 8): clause by clause, candidates ranked by φ·θ, planner in rank order.
+
+For each clause c_i in environment e_i the candidates are the instantiations of every lexicon
+entry of the clause's verb and the forms of the environment-driven search (either source can
+be switched off). They are ranked by φ·θ; the planner is called in that order until a
+candidate's postcondition is satisfiable (at most ``max_planner_calls`` calls per clause and
+partial sequence); the simulator runs the plan and gives e_{i+1}. With ``beam`` > 1 the best
+``beam`` partial sequences (by summed score) are kept, each extended by up to ``beam``
+satisfiable forms; ``beam = 1`` is the paper's "keep the best satisfiable form". A clause
+without a satisfiable candidate adds no action and the next clause continues from e_i.
+
+After a text, every test-time entry (from the search) used by the chosen sequence joins the
+lexicon, anchored to the objects it was grounded to, so later texts can reuse it.
+
+Planner, simulator, grounder, and the semantics' ``instantiate``/``search`` functions are all
+injected (:class:`Components`), so tests run with fast fakes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from envlex.evaluation.system import ClauseTrace, TextInput, TextPrediction
+from envlex.language.clause import Clause
+from envlex.model.features import ClauseContext, FeatureStats, describe, features
+from envlex.semantics.logical_form import LexicalEntry, LogicalForm, format_postcondition
+from envlex.world.action import Action
+from envlex.world.environment import ROBOT, Environment
+
+
+@dataclass(frozen=True)
+class InferenceConfig:
+    """Switches and limits of inference (``[model]`` keys of the configuration)."""
+
+    use_lexicon: bool = True
+    use_search: bool = True
+    grow: bool = True
+    beam: int = 1
+    max_planner_calls: int = 3
+    keep_per_entry: int = 3  # best mappings kept per lexicon entry
+    domain_top_k: int = 4  # objects per variable when instantiation must approximate
+    exact_limit: int = 500  # mappings enumerated exactly per entry; more: approximate
+    search_beam: int = 200
+    search_rounds: int = 3
+    search_max_candidates: int = 600  # conjunctions scored per search round
+    max_entries: int = 40  # most frequent lexicon entries instantiated per verb
+    recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
+
+    @classmethod
+    def from_config(cls, cfg: dict[str, Any] | None) -> InferenceConfig:
+        """Read the ``[model]`` table (unknown keys, e.g. training ones, are ignored)."""
+        cfg = cfg or {}
+        known = {k: cfg[k] for k in cls.__dataclass_fields__ if k in cfg}
+        return cls(**known)
+
+
+@dataclass(frozen=True)
+class Scored:
+    """A candidate with its source, score and features."""
+
+    form: LogicalForm
+    source: str  # "lexicon" or "search"
+    score: float
+    feats: np.ndarray = field(compare=False, repr=False)
+
+
+@dataclass
+class Components:
+    """The collaborators of inference; defaults are the project's real modules."""
+
+    grounder: Any
+    planner: Any
+    simulator: Any
+    instantiate: Callable[..., Any] | None = None
+    search: Callable[..., Any] | None = None
+    solve: Callable[..., Any] | None = None
+    grounding_context: Callable[..., Any] | None = None
+    solved: Any = None  # the status value meaning "a plan was found"
+
+    def __post_init__(self) -> None:
+        if self.instantiate is None:
+            from envlex.semantics.instantiate import instantiate
+
+            self.instantiate = instantiate
+        if self.search is None:
+            from envlex.semantics.search import search
+
+            self.search = search
+        if self.solve is None:
+            from envlex.planning.solve import solve_goal
+
+            self.solve = solve_goal
+        if self.solved is None:
+            from envlex.planning.solve import PlanStatus
+
+            self.solved = PlanStatus.SOLVED
+        if self.grounding_context is None:
+            from envlex.language.grounding import GroundingContext
+
+            self.grounding_context = GroundingContext
+
+
+def verb_of(clause: Clause) -> str:
+    """The lexicon key of the clause's verb."""
+    from envlex.semantics.lexicon import verb_key
+
+    return verb_key(clause.verb)
+
+
+def candidates(
+    clause: Clause,
+    prev_clause: Clause | None,
+    env: Environment,
+    prev_form: LogicalForm | None,
+    lexicon: Any,
+    stats: FeatureStats,
+    weights: np.ndarray,
+    comp: Components,
+    cfg: InferenceConfig,
+    recent: Sequence[str] = (),
+) -> tuple[list[Scored], int, int]:
+    """Ranked, de-duplicated candidates of one clause: ``(ranked, explored, approximated)``.
+
+    ``recent`` lists the objects touched by the actions so far, oldest first (for anaphora).
+
+    Candidates with the same ground postcondition merge (the higher score is kept).
+    """
+    verb = verb_of(clause)
+    gctx = comp.grounding_context(recent=tuple(recent))  # type: ignore[misc]
+    cc = ClauseContext(clause, env, comp.grounder, gctx, verb)
+    states = stats.states or None
+
+    cache: dict[tuple[LogicalForm, str], np.ndarray] = {}
+
+    def feats(lf: LogicalForm, source: str) -> np.ndarray:
+        key = (lf, source)
+        if key not in cache:
+            cache[key] = features(lf, cc, stats, prev_form, source)
+        return cache[key]
+
+    def scorer(source: str) -> Callable[[LogicalForm], float]:
+        def score(lf: LogicalForm) -> float:
+            return float(feats(lf, source) @ weights)
+
+        return score
+
+    pool: list[tuple[LogicalForm, str]] = []
+    explored = approximated = 0
+    if cfg.use_lexicon:
+        score_lex = scorer("lexicon")
+        for entry in lexicon.entries(verb)[: cfg.max_entries]:
+            res = comp.instantiate(  # type: ignore[misc]
+                entry,
+                clause,
+                env,
+                comp.grounder,
+                score_lex,
+                top_k=cfg.domain_top_k,
+                exact_limit=cfg.exact_limit,
+                keep=cfg.keep_per_entry,
+                ctx=gctx,
+                states=states,
+            )
+            explored += int(res.explored)
+            approximated += int(bool(res.approximated))
+            pool.extend((lf, "lexicon") for lf in res.forms)
+    if cfg.use_search:
+        res = comp.search(  # type: ignore[misc]
+            clause,
+            prev_clause,
+            env,
+            comp.grounder,
+            scorer("search"),
+            verb,
+            beam=cfg.search_beam,
+            max_rounds=cfg.search_rounds,
+            max_candidates=cfg.search_max_candidates,
+            ctx=gctx,
+            states=states,
+        )
+        explored += int(res.explored)
+        pool.extend((lf, "search") for lf in res.forms)
+    best: dict[frozenset, Scored] = {}
+    for lf, source in pool:
+        vec = feats(lf, source)
+        s = Scored(lf, source, float(vec @ weights), vec)
+        key = lf.postcondition
+        if key not in best or s.score > best[key].score:
+            best[key] = s
+    ranked = sorted(
+        best.values(), key=lambda c: (-c.score, format_postcondition(c.form.postcondition))
+    )
+    return ranked, explored, approximated
+
+
+@dataclass(frozen=True)
+class _State:
+    """A partial sequence of the beam."""
+
+    score: float
+    env: Environment
+    actions: tuple[Action, ...]
+    traces: tuple[ClauseTrace, ...]
+    chosen: tuple[tuple[int, Scored], ...]  # (clause index, form) of satisfied clauses
+    prev_form: LogicalForm | None
+    recent: tuple[str, ...]
+
+
+def recent_objects(actions: Sequence[Action], limit: int) -> tuple[str, ...]:
+    """The objects of the last actions, one per occurrence, oldest first (robot left out)."""
+    objs = tuple(o for a in actions for o in a.objects if o != ROBOT)
+    return objs[-limit:] if limit > 0 else ()
+
+
+def _trace(
+    clause: Clause,
+    chosen: Scored | None,
+    plan: Sequence[Action],
+    calls: int,
+    explored: int,
+    approximated: int,
+    n_cands: int,
+    weights: np.ndarray,
+    known: bool,
+) -> ClauseTrace:
+    extra: dict[str, Any] = {
+        "candidates": n_cands,
+        "approximated": approximated,
+        "verb_known": known,
+    }
+    if chosen is None:
+        return ClauseTrace(str(clause), explored=explored, planner_calls=calls, extra=extra)
+    entry = chosen.form.entry
+    extra.update(
+        score=round(chosen.score, 4),
+        contributions=describe(chosen.feats, weights),
+        entry=str(entry),
+        mapping=dict(chosen.form.mapping),
+    )
+    return ClauseTrace(
+        clause=str(clause),
+        postcondition=format_postcondition(chosen.form.postcondition),
+        source=chosen.source,
+        origin=f"{entry.verb} {entry.origin}".strip() if entry.origin else entry.verb,
+        explored=explored,
+        planner_calls=calls,
+        plan=tuple(str(a) for a in plan),
+        extra=extra,
+    )
+
+
+def infer(
+    inp: TextInput,
+    lexicon: Any,
+    stats: FeatureStats,
+    weights: np.ndarray,
+    comp: Components,
+    cfg: InferenceConfig = InferenceConfig(),
+) -> TextPrediction:
+    """Carry out one text; grows ``lexicon`` (in place) when ``cfg.grow``."""
+    beam = max(1, cfg.beam)
+    states = [_State(0.0, inp.initial, (), (), (), None, ())]
+    prev_clause: Clause | None = None
+    for i, clause in enumerate(inp.clauses):
+        known = bool(lexicon.entries(verb_of(clause)))
+        nxt: list[_State] = []
+        for st in states:
+            ranked, explored, approx = candidates(
+                clause,
+                prev_clause,
+                st.env,
+                st.prev_form,
+                lexicon,
+                stats,
+                weights,
+                comp,
+                cfg,
+                st.recent,
+            )
+            calls, found = 0, 0
+            for cand in ranked:
+                if calls >= cfg.max_planner_calls or found >= beam:
+                    break
+                calls += 1
+                sol = comp.solve(st.env, cand.form.postcondition, comp.planner)  # type: ignore[misc]
+                if sol.status != comp.solved:
+                    continue
+                found += 1
+                acts = tuple(sol.actions)
+                run = comp.simulator.run(st.env, acts)
+                tr = _trace(
+                    clause, cand, acts, calls, explored, approx, len(ranked), weights, known
+                )
+                nxt.append(
+                    _State(
+                        st.score + cand.score,
+                        run.env,
+                        st.actions + acts,
+                        st.traces + (tr,),
+                        st.chosen + ((i, cand),),
+                        cand.form,
+                        recent_objects(st.actions + acts, cfg.recent),
+                    )
+                )
+            if not found:  # no satisfiable candidate: no actions, the next clause continues
+                tr = _trace(clause, None, (), calls, explored, approx, len(ranked), weights, known)
+                nxt.append(replace(st, traces=st.traces + (tr,)))
+        nxt.sort(key=lambda s: -s.score)
+        states = nxt[:beam]
+        prev_clause = clause
+    best = states[0]
+    if cfg.grow:
+        grow_lexicon(lexicon, inp, best.chosen)
+    return TextPrediction(best.actions, best.traces)
+
+
+def grow_lexicon(
+    lexicon: Any, inp: TextInput, chosen: Sequence[tuple[int, Scored]]
+) -> list[LexicalEntry]:
+    """Add the search-born entries of the chosen sequence, anchored to their grounding objects."""
+    added = []
+    for i, sc in chosen:
+        if sc.source != "search":
+            continue
+        entry = LexicalEntry(
+            verb_of(inp.clauses[i]),
+            sc.form.entry.body,
+            tuple(sorted(sc.form.mapping)),
+            source="search",
+            origin=f"test {inp.id}#{i}",
+        )
+        lexicon.add(entry)
+        added.append(entry)
+    return added

@@ -1,0 +1,88 @@
+"""The model rows of Table 3 as :class:`~envlex.evaluation.system.System` objects.
+
+=============  ==================================================================  =======
+variant        what it is                                                          grows
+=============  ==================================================================  =======
+``full``       lexicon from training + environment-driven search, all features     yes
+``train-only`` only the training lexicon (no search, so nothing new is learned)    no
+``test-only``  no training entries: the search, plus entries it adds at test time  yes
+``no-env``     as ``full``, with the environment features switched off             yes
+               (CRF weights trained with ``ENV_FEATURES`` held at 0)
+=============  ==================================================================  =======
+
+A growing system adds entries to its own lexicon across texts, so texts must run in order
+in one process; each system works on its own copy of the model's lexicon.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from envlex.evaluation.system import TextInput, TextPrediction
+from envlex.model.inference import Components, InferenceConfig, infer
+
+VARIANTS: tuple[str, ...] = ("full", "train-only", "test-only", "no-env")
+
+
+@dataclass
+class ModelSystem:
+    """One model variant: a lexicon (grown in place), weights and the collaborators."""
+
+    name: str
+    lexicon: Any
+    stats: Any
+    weights: np.ndarray
+    comp: Components
+    config: InferenceConfig
+    grows: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.grows = self.config.grow
+
+    def predict(self, inp: TextInput) -> TextPrediction:
+        """Carry out one text (the lexicon may grow, see the module docstring)."""
+        return infer(inp, self.lexicon, self.stats, self.weights, self.comp, self.config)
+
+
+def make_model_system(
+    variant: str,
+    model: Any,
+    planner: Any,
+    simulator: Any,
+    grounder: Any,
+    config: dict[str, Any] | None = None,
+    **components: Any,
+) -> ModelSystem:
+    """The Table 3 system ``variant`` (one of :data:`VARIANTS`) around a trained model.
+
+    ``config`` is the ``[model]`` table (defaults: :class:`InferenceConfig`); ``components``
+    may replace ``instantiate``, ``search``, ``solve``... (see :class:`Components`).
+    """
+    from envlex.errors import InputError
+    from envlex.semantics.lexicon import Lexicon
+
+    if variant not in VARIANTS:
+        raise InputError(f"unknown model variant {variant!r}; known: {', '.join(VARIANTS)}")
+    base = InferenceConfig.from_config(config or model.meta.get("inference", {}))
+    comp = Components(grounder, planner, simulator, **components)
+    weights, lexicon = model.weights, model.lexicon.copy()
+    if variant == "train-only":
+        cfg = _replace(base, use_search=False, grow=False)
+    elif variant == "test-only":
+        cfg = _replace(base, use_search=True, grow=True)
+        lexicon = Lexicon()
+    elif variant == "no-env":
+        cfg = _replace(base, grow=True)
+        weights = model.weights_no_env
+    else:
+        cfg = _replace(base, grow=True)
+    return ModelSystem(variant, lexicon, model.stats, np.asarray(weights, dtype=float), comp, cfg)
+
+
+def _replace(cfg: InferenceConfig, **kw: Any) -> InferenceConfig:
+    from dataclasses import replace
+
+    return replace(cfg, **kw)

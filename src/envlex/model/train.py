@@ -1,0 +1,387 @@
+"""Building a trained :class:`Model` from the training texts.
+
+The training ids are split by :func:`~envlex.world.veil.tuning_split` into a 90% *fit* part
+and a 10% *tuning* part (same seed everywhere). From the fit part: the lexicon (Section 6),
+the feature statistics and the grounder. From the tuning part: the CRF weights (Section 8).
+
+Gold z for a tuning clause is extracted from its demonstration: the changed postcondition
+of its aligned segment, generalized into an entry whose mapping names the demonstrated
+objects. Its candidates are those inference would see (lexicon instantiations and search
+forms) generated with a fixed *candidate-generation prior* (``PRIOR_WEIGHTS``, since θ is
+still 0 then); every candidate grounding to the demonstrated postcondition counts as gold, and
+when none does the gold form itself joins the candidates.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from envlex.model import crf
+from envlex.model.features import (
+    FEATURE_NAMES,
+    INDEX,
+    N_FEATURES,
+    ClauseContext,
+    FeatureStats,
+    env_mask,
+    features,
+)
+from envlex.model.inference import (
+    Components,
+    InferenceConfig,
+    Scored,
+    candidates,
+    recent_objects,
+)
+
+#: Steps tried by ``step = "auto"`` (the paper's 0.005 first).
+STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
+
+#: Bump when the model file format or training changes, so cached models are rebuilt.
+MODEL_VERSION = 2
+
+#: Weights used to rank candidates while θ is not learned yet (only for the tuning split).
+PRIOR_WEIGHTS: dict[str, float] = {
+    "obj_precision": 1.0,
+    "obj_recall": 1.0,
+    "p_atom_abs_verb": 1.0,
+    "p_pair_abs_verb": 1.0,
+    "anchor_similarity": 1.0,
+    "relation_consistency": 1.0,
+}
+
+
+def prior_weights() -> np.ndarray:
+    w = np.zeros(N_FEATURES)
+    for k, v in PRIOR_WEIGHTS.items():
+        w[INDEX[k]] = v
+    return w
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """``[model]`` keys for training."""
+
+    iterations: int = 300
+    # "auto": the step of STEP_CANDIDATES whose top-ranked candidates are closest (Jaccard) to
+    # the demonstrations of held-out tuning texts, in a 2-fold split by text of the tuning
+    # split; a number: that step. The paper's learning rate 0.005/N on the summed objective
+    # is step = 0.005 on the average.
+    step: float | str = "auto"
+    folds: int = 2
+    gold: str = "closest"  # or "exact" (see build_instances)
+
+    @classmethod
+    def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
+        cfg = cfg or {}
+        known = {k: cfg[k] for k in cls.__dataclass_fields__ if k in cfg}
+        return cls(**known)
+
+
+@dataclass
+class Model:
+    """A trained model: lexicon, feature statistics and the CRF weights (with and without the
+    environment features)."""
+
+    lexicon: Any
+    stats: FeatureStats
+    weights: np.ndarray
+    weights_no_env: np.ndarray
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def train_verbs(self) -> frozenset[str]:
+        return frozenset(self.meta.get("train_verbs", ()))
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "version": MODEL_VERSION,
+            "features": list(FEATURE_NAMES),
+            "weights": [float(x) for x in self.weights],
+            "weights_no_env": [float(x) for x in self.weights_no_env],
+            "lexicon": self.lexicon.to_json(),
+            "stats": self.stats.to_json(),
+            "meta": self.meta,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> Model:
+        from envlex.semantics.lexicon import Lexicon
+
+        if data.get("version") != MODEL_VERSION or data.get("features") != list(FEATURE_NAMES):
+            raise ValueError("model file from another version")
+        return cls(
+            Lexicon.from_json(data["lexicon"]),
+            FeatureStats.from_json(data["stats"]),
+            np.asarray(data["weights"], dtype=float),
+            np.asarray(data["weights_no_env"], dtype=float),
+            dict(data.get("meta", {})),
+        )
+
+
+# --------------------------------------------------------------------------- tuning data
+
+
+def gold_form(verb: str, post: frozenset) -> Any:
+    """The gold logical form of a demonstrated postcondition (unanchored, mapped to its objects)."""
+    from envlex.semantics.logical_form import LogicalForm
+
+    return LogicalForm.from_postcondition(verb, post, anchored=False, source="search")
+
+
+@dataclass(frozen=True)
+class TuningClause:
+    """One tuning clause with its candidates (the gold ones marked) before featurization."""
+
+    example_id: int
+    index: int
+    cands: tuple[Scored, ...]
+    gold: tuple[bool, ...]
+    gold_added: bool
+
+
+def build_instances(
+    tune_examples: Sequence[Any],
+    lexicon: Any,
+    stats: FeatureStats,
+    comp: Components,
+    cfg: InferenceConfig,
+    progress: bool = False,
+    gold: str = "exact",
+) -> tuple[list[crf.PLInstance], dict[str, Any]]:
+    """Pseudolikelihood instances of the tuning split, and counts describing them.
+
+    ``gold="exact"``: the gold z is the demonstrated postcondition (joining the candidates
+    when none of them grounds to it). ``gold="closest"``: when no candidate is exact, the
+    candidates with the highest Jaccard index against the demonstration (if above 0) are gold.
+    """
+    from envlex.evaluation.metrics import jaccard
+    from envlex.semantics.lexicon import training_instances, verb_key
+
+    prior = prior_weights()
+    out: list[crf.PLInstance] = []
+    info: dict[str, Any] = {
+        "clauses": 0,
+        "gold_in_candidates": 0,
+        "candidates": 0,
+        "best_jaccard_sum": 0.0,
+        "groups": [],
+    }
+    examples = list(tune_examples)
+    bar = _progress(examples, "tuning candidates", progress)
+    for ex in bar:
+        seq = [t for t in training_instances([ex]) if t.postcondition]
+        golds = [gold_form(t.verb, t.postcondition) for t in seq]
+        recents = [
+            recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
+            for t in seq
+        ]
+        ctxs = [
+            ClauseContext(
+                t.clause, t.before, comp.grounder, _gctx(comp, r), verb_key(t.clause.verb)
+            )
+            for t, r in zip(seq, recents, strict=True)
+        ]
+        for i, t in enumerate(seq):
+            prev_gold = golds[i - 1] if i else None
+            prev_clause = seq[i - 1].clause if i else None
+            ranked, _, _ = candidates(
+                t.clause,
+                prev_clause,
+                t.before,
+                prev_gold,
+                lexicon,
+                stats,
+                prior,
+                comp,
+                cfg,
+                recents[i],
+            )
+            forms = [(c.form, c.source) for c in ranked]
+            quality = [jaccard(f.postcondition, t.postcondition) for f, _ in forms]
+            best = max(quality, default=0.0)
+            if best == 1.0:
+                info["gold_in_candidates"] += 1
+                gold_mask = [q == 1.0 for q in quality]
+            elif gold == "closest" and best > 0.0:
+                # the candidates nearest the demonstration stand in for it
+                gold_mask = [q == best for q in quality]
+            else:
+                forms.append((golds[i], "search"))
+                quality.append(1.0)
+                gold_mask = [False] * (len(forms) - 1) + [True]
+            info["best_jaccard_sum"] += best
+            rows = []
+            for f, source in forms:
+                vec = features(f, ctxs[i], stats, prev_gold, source)
+                if i + 1 < len(seq):  # the next clause's features see this candidate as z_{i-1}
+                    vec = vec + features(golds[i + 1], ctxs[i + 1], stats, f, "search")
+                rows.append(vec)
+            out.append(
+                crf.PLInstance(
+                    np.vstack(rows),
+                    np.asarray(gold_mask, dtype=bool),
+                    np.asarray(quality),
+                    np.asarray([k < len(ranked) for k in range(len(forms))]),
+                )
+            )
+            info["clauses"] += 1
+            info["candidates"] += len(forms)
+            info["groups"].append(ex.id)
+    return out, info
+
+
+def _gctx(comp: Components, recent: tuple[str, ...]) -> Any:
+    return comp.grounding_context(recent=recent)  # type: ignore[misc]
+
+
+def _progress(items: Sequence[Any], desc: str, enabled: bool) -> Any:
+    if not enabled or not sys.stderr.isatty():
+        return items
+    from tqdm import tqdm
+
+    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
+
+
+# --------------------------------------------------------------------------- training
+
+
+def train_model(
+    fit_examples: Sequence[Any],
+    tune_examples: Sequence[Any],
+    comp: Components,
+    config: dict[str, Any] | None = None,
+    progress: bool = False,
+) -> Model:
+    """Lexicon and statistics from ``fit_examples``, CRF weights from ``tune_examples``.
+
+    ``comp.grounder`` must already be fit (on the fit split). ``config`` is the ``[model]``
+    table.
+    """
+    from envlex.semantics.lexicon import induce_lexicon, training_instances
+
+    icfg = InferenceConfig.from_config(config)
+    tcfg = TrainConfig.from_config(config)
+    instances = training_instances(list(fit_examples))
+    lexicon = induce_lexicon(instances)
+    stats = FeatureStats.from_examples(list(fit_examples))
+    pl, info = build_instances(tune_examples, lexicon, stats, comp, icfg, progress, tcfg.gold)
+    groups = info.pop("groups")
+    selection: dict[str, float] = {}
+    if tcfg.step == "auto":
+        step, selection = choose_step(pl, groups, tcfg.iterations, tcfg.folds)
+    else:
+        step = float(tcfg.step)
+    full = crf.train(pl, N_FEATURES, tcfg.iterations, step)
+    no_env = crf.train(pl, N_FEATURES, tcfg.iterations, step, mask=env_mask())
+    meta = {
+        "fit_texts": len(fit_examples),
+        "tune_texts": len(tune_examples),
+        "fit_ids": [int(e.id) for e in fit_examples],
+        "tune_ids": [int(e.id) for e in tune_examples],
+        "train_verbs": sorted({t.verb for t in instances}),
+        "lexicon_entries": len(lexicon),
+        "tuning": info,
+        "log_pl_start": crf.log_pl(np.zeros(N_FEATURES), pl),
+        "log_pl_end": full.history[-1] if full.history else None,
+        "log_pl_end_no_env": no_env.history[-1] if no_env.history else None,
+        "gold": tcfg.gold,
+        "top1_jaccard_prior": crf.top1_quality(prior_weights(), pl),
+        "top1_jaccard_train": crf.top1_quality(full.weights, pl),
+        "iterations": tcfg.iterations,
+        "step": step,
+        "step_selection": selection,
+    }
+    return Model(lexicon, stats, full.weights, no_env.weights, meta)
+
+
+def choose_step(
+    instances: Sequence[crf.PLInstance],
+    groups: Sequence[Any],
+    iterations: int,
+    folds: int = 2,
+    steps: Sequence[float] = STEP_CANDIDATES,
+) -> tuple[float, dict[str, float]]:
+    """The step whose weights, trained on the other folds, rank first the candidates closest
+    to the demonstrations of each held-out fold (mean Jaccard, :func:`crf.top1_quality`).
+
+    Tuning texts are dealt to ``folds`` folds in sorted order, so the choice is deterministic.
+    Returns the step and each step's held-out score.
+    """
+    texts = sorted(set(groups))
+    fold_of = {t: k % folds for k, t in enumerate(texts)}
+    scores: dict[str, float] = {}
+    for step in steps:
+        total, n = 0.0, 0
+        for k in range(folds):
+            train = [x for x, g in zip(instances, groups, strict=True) if fold_of[g] != k]
+            held = [x for x, g in zip(instances, groups, strict=True) if fold_of[g] == k]
+            if not train or not held:
+                continue
+            res = crf.train(train, N_FEATURES, iterations, step)
+            total += crf.top1_quality(res.weights, held) * len(held)
+            n += len(held)
+        scores[str(step)] = round(total / n, 4) if n else float("-inf")
+    best = max(steps, key=lambda s: (scores[str(s)], -s))
+    return best, scores
+
+
+def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str:
+    """A short hash of everything a trained model depends on (for the on-disk cache)."""
+    blob = json.dumps(
+        {
+            "v": MODEL_VERSION,
+            "model": config.get("model", {}),
+            "inference": asdict(InferenceConfig.from_config(config.get("model", {}))),
+            "train": asdict(TrainConfig.from_config(config.get("model", {}))),
+            "seed": seed,
+            "grounder": grounder_name,
+        },
+        sort_keys=True,
+        default=str,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def load_or_train(
+    corpus: Any,
+    config: dict[str, Any],
+    comp_factory: Any,
+    cache_dir: str | Path | None = ".cache/model",
+    progress: bool = False,
+) -> tuple[Model, Any]:
+    """A model for ``corpus`` (read from ``cache_dir`` when there), and the fit grounder.
+
+    ``comp_factory(grounder) -> Components`` supplies planner and simulator (not needed to
+    train, but the components bundle the grounder for candidate generation).
+    """
+    from envlex.language.grounding import Grounder
+    from envlex.world.veil import tuning_split
+
+    seed = int(config.get("seed", 13))
+    fit_ids, tune_ids = tuning_split(corpus.train_ids, seed)
+    path = Path(cache_dir) / f"model-{model_key(config, seed)}.json" if cache_dir else None
+    if path is not None and path.is_file():
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            return Model.from_json(data["model"]), Grounder.from_json(data["grounder"])
+        except (OSError, ValueError, KeyError, TypeError):
+            pass  # a stale or damaged cache file is rebuilt
+    fit = corpus.examples(fit_ids)
+    grounder = Grounder.fit(fit, seed=seed)
+    comp = comp_factory(grounder)
+    model = train_model(fit, corpus.examples(tune_ids), comp, config.get("model", {}), progress)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"model": model.to_json(), "grounder": grounder.to_json()}))
+        tmp.replace(path)
+    return model, grounder

@@ -1,0 +1,142 @@
+"""Plan a postcondition from an environment: the one entry point the layers above use.
+
+``solve_goal`` compiles (environment, goal) to PDDL, asks a :class:`Planner`, decodes the
+plan into VEIL actions and, given a simulator, checks that the plan runs and reaches the
+goal. Planner calls cost a subprocess each (about a quarter of a second), so:
+
+- a goal that already holds is answered without calling the planner;
+- answers are memoised in the process on (planner, environment, goal), because search over
+  logical forms asks for the same plans again and again (the disk cache in
+  :class:`~envlex.planning.planners.CachedPlanner` carries them across processes).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from envlex.planning.planners import Planner, PlanResult, PlanStatus, planner_identity
+from envlex.world.action import Action
+from envlex.world.environment import Environment, Literal
+
+
+class _Runs(Protocol):
+    def run(self, env: Environment, actions: Iterable[Action]) -> Any: ...
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The answer to one planning request.
+
+    ``status`` is the planner's (``ERROR`` also when its plan cannot be decoded);
+    ``verified`` is ``None`` without a simulator, else whether every action was applicable
+    and the goal holds in ``final``, the simulated end environment.
+    """
+
+    status: PlanStatus
+    actions: tuple[Action, ...]
+    result: PlanResult
+    problem: str
+    verified: bool | None = None
+    final: Environment | None = None
+    message: str = ""
+
+    @property
+    def solved(self) -> bool:
+        return self.status is PlanStatus.SOLVED
+
+    @property
+    def ok(self) -> bool:
+        """Solved, and not refuted by the simulator (when one was asked)."""
+        return self.solved and self.verified is not False
+
+
+_MEMO: OrderedDict[tuple, Solution] = OrderedDict()
+_MEMO_MAX = 4096  # problem texts are a few kB each: keep the memo to tens of MB
+_memo_counts = {"hits": 0, "misses": 0}
+
+
+def clear_memo() -> None:
+    """Forget every memoised solution (and reset the counters)."""
+    _MEMO.clear()
+    _memo_counts.update(hits=0, misses=0)
+
+
+def memo_stats() -> dict[str, int]:
+    """Hits, misses and size of the in-process memo."""
+    return {**_memo_counts, "size": len(_MEMO)}
+
+
+def solve_goal(
+    env: Environment,
+    goal: Iterable[Literal],
+    planner: Planner,
+    simulator: _Runs | None = None,
+    *,
+    timeout: float | None = None,
+    memo: bool = True,
+) -> Solution:
+    """Plan from ``env`` to a state where every literal of ``goal`` holds.
+
+    A goal that holds already is ``SOLVED`` with no actions and no planner call. With a
+    ``simulator`` the plan is executed and ``verified`` says whether it reaches the goal.
+    Timeouts and errors are not memoised (they may go away with another try).
+    """
+    from envlex.planning import pddl
+
+    goal = frozenset(goal)
+    if env.holds(goal):
+        result = PlanResult(PlanStatus.SOLVED, (), planner.name, 0.0, "goal already holds")
+        return Solution(
+            PlanStatus.SOLVED, (), result, "", True if simulator is not None else None, env
+        )
+    key = (planner_identity(planner), env, goal, simulator is not None, timeout)
+    if memo and key in _MEMO:
+        _memo_counts["hits"] += 1
+        _MEMO.move_to_end(key)
+        return _MEMO[key]
+    _memo_counts["misses"] += 1
+
+    problem = pddl.problem_text(env, sorted(goal))
+    result = planner.solve(pddl.domain_text(), problem, timeout)
+    solution = _decode_and_check(env, goal, problem, result, simulator)
+    if memo and solution.status in (PlanStatus.SOLVED, PlanStatus.UNSOLVABLE):
+        _MEMO[key] = solution
+        if len(_MEMO) > _MEMO_MAX:
+            _MEMO.popitem(last=False)
+    return solution
+
+
+def _decode_and_check(
+    env: Environment,
+    goal: frozenset[Literal],
+    problem: str,
+    result: PlanResult,
+    simulator: _Runs | None,
+) -> Solution:
+    from envlex.planning import pddl
+
+    if result.status is not PlanStatus.SOLVED:
+        return Solution(result.status, (), result, problem, message=result.message)
+    actions = []
+    for step in result.steps:
+        try:
+            actions.append(pddl.decode_action(step[0], step[1:], env))
+        except (ValueError, KeyError, IndexError) as exc:
+            msg = f"cannot decode planner step ({' '.join(step)}): {exc}"
+            return Solution(PlanStatus.ERROR, (), result, problem, message=msg)
+    if simulator is None:
+        return Solution(PlanStatus.SOLVED, tuple(actions), result, problem)
+    run = simulator.run(env, actions)
+    bad = run.inapplicable if isinstance(run.inapplicable, int) else len(run.inapplicable)
+    missing = [str(lit) for lit in sorted(goal) if not lit.holds(run.env.atoms)]
+    verified = bad == 0 and not missing
+    msg = ""
+    if not verified:
+        parts = [f"{bad} inapplicable action(s)"] if bad else []
+        if missing:
+            parts.append("goal literals not reached: " + " ".join(missing[:5]))
+        msg = "simulated plan fails: " + "; ".join(parts)
+    return Solution(PlanStatus.SOLVED, tuple(actions), result, problem, verified, run.env, msg)

@@ -1,0 +1,434 @@
+"""Instantiating lexical entries in a new environment (the paper's "test time", Section 7).
+
+For an entry ``[verb ⇒ (λv.S, ξ)]`` and the current environment, the mapping ξi of its
+variables to objects maximizing the model's score φ·θ is wanted (an integer quadratic
+program in the paper). Here the score is a callback and the mapping is found by
+enumeration:
+
+* every variable gets a *domain*: the objects whose static affordances fit the roles the
+  variable plays in S (what is grasped must be ``IsGraspable``, what something is put on
+  must be ``IsPlaceableOn``, …);
+* when the product of the domain sizes is at most ``exact_limit`` every injective mapping
+  is enumerated: the result is exact;
+* otherwise (the *approximation*) each domain is cut to the union of its ``top_k`` objects
+  by ρ (best match with any description of the clause) and its ``top_k`` objects by
+  compatibility with the anchored object ξ(v) (same object, then same category, then same
+  affordances), ``top_k`` shrinking until the product fits ``exact_limit``; then enumerate.
+  When the cut leaves no valid mapping (say two variables whose only candidates clash) it is
+  widened (``top_k`` doubled, the limit quadrupled) up to three times.
+
+The default ``exact_limit`` is 500, not larger: with the model's features each scored form
+costs about a millisecond, and on tuning clauses 5000 took ten times longer than 300 while
+choosing the same best form for 14 of 15 clauses (see ``docs/semantics.md``).
+
+Mappings must be injective, give a :func:`physically_plausible` postcondition, and must not
+be a no-op (a postcondition already true in the environment). How often the approximation
+was used is counted in :data:`STATS`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from envlex.language.clause import Clause
+from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition
+from envlex.world.environment import ROBOT, Environment, Literal, category_of
+
+#: Module-level counters: ``calls``, ``approximated``, ``explored``, ``empty`` (no valid mapping).
+STATS: Counter[str] = Counter()
+
+Score = Callable[[LogicalForm], float]
+StateTable = Mapping[str, Iterable[str]]
+
+
+def reset_stats() -> None:
+    """Zero :data:`STATS` (for measurements)."""
+    STATS.clear()
+
+
+def approximation_rate() -> float:
+    """The share of :func:`instantiate` calls since the last reset that used the approximation."""
+    return STATS["approximated"] / STATS["calls"] if STATS["calls"] else 0.0
+
+
+# --------------------------------------------------------------------------- plausibility
+
+
+def can_have_state(obj: str, state: str, env: Environment, states: StateTable | None) -> bool:
+    """Whether ``obj`` may have boolean state ``state``; unknown categories are allowed."""
+    if states is None:
+        return True
+    known = states.get(category_of(obj))
+    if known is None:
+        return True
+    return state in known or state in env.states(obj)
+
+
+def _in_target(obj: str, env: Environment) -> bool:
+    # In VEIL-500 things also go *into* graspable containers (a CD into the Xbox, ramen into
+    # the kettle) through insert/add, so IsPlaceableIn alone would reject real goals.
+    return env.has(obj, "IsPlaceableIn") or env.has(obj, "IsGraspable")
+
+
+def literal_plausible(lit: Literal, env: Environment, states: StateTable | None = None) -> bool:
+    """Cheap per-literal checks from the static affordances (see :func:`physically_plausible`)."""
+    a = lit.atom
+    args = a.args
+    known = env.by_name
+    if a.pred == "state":
+        if len(args) != 2 or args[0] not in known or args[0] == ROBOT:
+            return False
+        return can_have_state(args[0], args[1], env, states)
+    if len(args) != 2 or any(x not in known and x != ROBOT for x in args) or args[0] == args[1]:
+        return False
+    x, y = args
+    if a.pred == "Near":
+        return x == ROBOT and _reachable(y, env)
+    if a.pred == "Grasping":
+        return x == ROBOT and env.has(y, "IsGraspable")
+    if a.pred in ("On", "In"):
+        if ROBOT in args or not env.has(x, "IsGraspable"):
+            return False
+        return env.has(y, "IsPlaceableOn") if a.pred == "On" else _in_target(y, env)
+    return False
+
+
+def _reachable(obj: str, env: Environment) -> bool:
+    # The robot only moves to whole objects; parts (buttons, knobs, doors) have no
+    # affordances in VEIL-500 and never appear in a demonstrated Near atom.
+    info = env.by_name.get(obj)
+    return info is not None and obj != ROBOT and bool(info.affordances)
+
+
+def physically_plausible(
+    post: Iterable[Literal], env: Environment, states: StateTable | None = None
+) -> bool:
+    """Whether a ground postcondition could be achieved at all, judged from affordances.
+
+    Rejects: unknown objects; a literal with its own negation; Near/Grasping not by the
+    robot; the robot near an object part (no affordances); grasping a non-graspable object;
+    a non-graspable object on/in something, or on something not ``IsPlaceableOn`` / in
+    something neither ``IsPlaceableIn`` nor graspable (for negated literals too); one object
+    on or in two things; an object both held and put somewhere; a state the object's
+    category never has (when ``states`` is given). These cost nothing next to a planner
+    call and none of them rejects a demonstrated training postcondition.
+    """
+    post = frozenset(post)
+    supports: dict[str, str] = {}
+    held: set[str] = set()
+    for lit in post:
+        if not literal_plausible(lit, env, states):
+            return False
+        if lit.negate() in post:
+            return False
+        if lit.positive:
+            a = lit.atom
+            if a.pred in ("On", "In"):
+                if supports.setdefault(a.args[0], a.args[1]) != a.args[1]:
+                    return False
+            elif a.pred == "Grasping":
+                held.add(a.args[1])
+    return not (held & supports.keys())
+
+
+def is_noop(post: Postcondition, env: Environment) -> bool:
+    """Whether ``post`` already holds in ``env`` (the planner would do nothing)."""
+    return env.holds(post)
+
+
+# --------------------------------------------------------------------------- domains
+
+
+def _variable_literals(entry: LexicalEntry) -> dict[str, list[Literal]]:
+    out: dict[str, list[Literal]] = {v: [] for v in entry.variables}
+    for lit in entry.body:
+        for x in lit.atom.objects:
+            if x in out:
+                out[x].append(lit)
+    return out
+
+
+def _fits_unary(
+    var: str, obj: str, lits: Sequence[Literal], env: Environment, states: StateTable | None
+) -> bool:
+    # Check each literal with only this variable bound: other variables are unknown, so only
+    # the argument positions this variable fills are judged.
+    for lit in lits:
+        a = lit.atom
+        if a.pred == "state":
+            if not can_have_state(obj, a.args[1], env, states):
+                return False
+            continue
+        i = a.args.index(var)
+        if a.pred in ("Near", "Grasping"):
+            if i == 0 or not _reachable(obj, env):
+                return False
+            if a.pred == "Grasping" and not env.has(obj, "IsGraspable"):
+                return False
+        elif a.pred in ("On", "In"):
+            if i == 0 and not env.has(obj, "IsGraspable"):
+                return False
+            if i == 1 and not (
+                env.has(obj, "IsPlaceableOn") if a.pred == "On" else _in_target(obj, env)
+            ):
+                return False
+    return True
+
+
+def _matches(lit: Literal, var: str, obj: str, atom_args: tuple[str, ...]) -> bool:
+    # Could ``lit`` with ``var`` := ``obj`` be the true atom ``atom_args`` (other variables free)?
+    for x, y in zip(lit.atom.args, atom_args, strict=True):
+        if x == var:
+            if y != obj:
+                return False
+        elif not x.startswith("?") and x != y:
+            return False
+    return True
+
+
+def _informative(
+    var: str,
+    obj: str,
+    lits: Sequence[Literal],
+    env: Environment,
+    by_pred: Mapping[str, list[tuple[str, ...]]],
+) -> bool:
+    """Whether some literal of ``var`` could change ``env`` with ``var`` := ``obj``.
+
+    A negated literal changes something only if its atom can be true now; a positive literal
+    over ``var`` and constants only, only if its atom is false now. (A positive literal with
+    another variable is assumed informative: that depends on the other variable.)
+    """
+    for lit in lits:
+        others = [x for x in lit.atom.args if x.startswith("?") and x != var]
+        if lit.positive:
+            if others:
+                return True
+            if not _matches_any(lit, var, obj, by_pred):
+                return True
+        elif _matches_any(lit, var, obj, by_pred):
+            return True
+    return False
+
+
+def _matches_any(
+    lit: Literal, var: str, obj: str, by_pred: Mapping[str, list[tuple[str, ...]]]
+) -> bool:
+    return any(_matches(lit, var, obj, args) for args in by_pred.get(lit.atom.pred, ()))
+
+
+def variable_domains(
+    entry: LexicalEntry, env: Environment, states: StateTable | None = None, *, top_k: int = 4
+) -> dict[str, list[str]]:
+    """For every variable, the objects of ``env`` (not the robot) that fit it, by name.
+
+    An object fits when its affordances suit the variable's roles (:func:`literal_plausible`
+    judged on the variable's positions) and, if any object does, when some literal of the
+    variable would then change the environment (a literal that already holds says nothing,
+    so a variable seen only in such literals would be set arbitrarily). When no object is
+    informative the ``top_k`` most compatible with the anchor are kept.
+    """
+    by_var = _variable_literals(entry)
+    objs = [n for n in env.names if n != ROBOT]
+    by_pred: dict[str, list[tuple[str, ...]]] = {}
+    for a in env.atoms:
+        by_pred.setdefault(a.pred, []).append(a.args)
+    anchor = entry.anchor
+    out = {}
+    for v, lits in by_var.items():
+        fit = [o for o in objs if _fits_unary(v, o, lits, env, states)]
+        useful = [o for o in fit if _informative(v, o, lits, env, by_pred)]
+        if not useful:
+            anc = anchor.get(v)
+            ranked = sorted(fit, key=lambda o, anc=anc: (-anchor_compatibility(o, anc, env), o))
+            useful = sorted(ranked[: max(1, top_k)])
+        out[v] = useful
+    return out
+
+
+def anchor_compatibility(obj: str, anchor: str | None, env: Environment) -> float:
+    """How well ``obj`` matches the anchored object ξ(v): 3 same name, 2 same category,
+    1 same affordances as the anchor's category in ``env`` (when present), else 0."""
+    if anchor is None:
+        return 0.0
+    if obj == anchor:
+        return 3.0
+    cat = category_of(anchor)
+    if category_of(obj) == cat:
+        return 2.0
+    same_cat = [o for o in env.objects if o.category == cat]
+    info = env.by_name.get(obj)
+    if same_cat and info is not None and info.affordances == same_cat[0].affordances:
+        return 1.0
+    return 0.0
+
+
+class _RhoTable:
+    """ρ of every object with the best-matching description of a clause, computed lazily."""
+
+    def __init__(self, clause: Clause, env: Environment, grounder: Any, ctx: Any) -> None:
+        self.key = (grounder, clause, env, ctx)
+        self._values: dict[str, float] = {}
+
+    def matches(self, clause: Clause, env: Environment, grounder: Any, ctx: Any) -> bool:
+        g, c, e, x = self.key
+        return g is grounder and e is env and x is ctx and c == clause
+
+    def __call__(self, obj: str) -> float:
+        if obj not in self._values:
+            g, clause, env, ctx = self.key
+            descs = clause.descriptions
+            vals = [float(g.rho(d, obj, env, ctx)) for d in descs] if g is not None else []
+            self._values[obj] = max(vals, default=0.0)
+        return self._values[obj]
+
+
+_LAST_TABLE: list[_RhoTable] = []
+
+
+def _rho_table(clause: Clause, env: Environment, grounder: Any, ctx: Any) -> _RhoTable:
+    # The same clause and environment are used for every entry of the verb: share ρ values.
+    if _LAST_TABLE and _LAST_TABLE[0].matches(clause, env, grounder, ctx):
+        return _LAST_TABLE[0]
+    table = _RhoTable(clause, env, grounder, ctx)
+    _LAST_TABLE[:] = [table]
+    return table
+
+
+def _product(domains: Mapping[str, Sequence[str]]) -> int:
+    n = 1
+    for d in domains.values():
+        n *= len(d)
+    return n
+
+
+def _restrict(
+    domains: dict[str, list[str]],
+    entry: LexicalEntry,
+    env: Environment,
+    rho: _RhoTable,
+    top_k: int,
+    exact_limit: int,
+) -> dict[str, list[str]]:
+    anchor = entry.anchor
+    by_rho = {v: sorted(d, key=lambda o: (-rho(o), o)) for v, d in domains.items()}
+    by_anchor = {
+        v: sorted(d, key=lambda o, v=v: (-anchor_compatibility(o, anchor.get(v), env), -rho(o), o))
+        for v, d in domains.items()
+    }
+    k = max(1, top_k)
+    while True:
+        cut = {}
+        for v, d in domains.items():
+            keep = set(by_rho[v][:k]) | (set(by_anchor[v][:k]) if v in anchor else set())
+            cut[v] = [o for o in d if o in keep]
+        if k == 1 or _product(cut) <= exact_limit:
+            return cut
+        k -= 1
+
+
+_WIDENINGS = 3
+
+
+def _valid_forms(
+    entry: LexicalEntry,
+    domains: Mapping[str, Sequence[str]],
+    env: Environment,
+    states: StateTable | None,
+) -> list[LogicalForm]:
+    """The forms of every injective mapping within ``domains`` that is plausible, no no-op."""
+    variables = entry.variables
+    out: list[LogicalForm] = []
+    seen: set[Postcondition] = set()
+    for objs in itertools.product(*(domains[v] for v in variables)):
+        if len(set(objs)) != len(objs):
+            continue
+        mapping = dict(zip(variables, objs, strict=True))
+        post = entry.ground(mapping)
+        if post in seen or is_noop(post, env) or not physically_plausible(post, env, states):
+            continue
+        seen.add(post)
+        form = LogicalForm.of(entry, mapping)
+        form.__dict__["postcondition"] = post  # already grounded: fill the cached property
+        out.append(form)
+    return out
+
+
+@dataclass(frozen=True)
+class InstantiationResult:
+    """The valid forms of one entry, best first; ``explored`` forms were scored.
+
+    ``space`` is the number of mappings before any cut (product of domain sizes) and
+    ``approximated`` says whether domains were cut to fit ``exact_limit``.
+    """
+
+    forms: list[LogicalForm]
+    approximated: bool
+    explored: int
+    space: int = 0
+
+    @property
+    def best(self) -> LogicalForm | None:
+        return self.forms[0] if self.forms else None
+
+
+def instantiate(
+    entry: LexicalEntry,
+    clause: Clause,
+    env: Environment,
+    grounder: Any,
+    score: Score,
+    *,
+    top_k: int = 4,
+    exact_limit: int = 500,
+    ctx: Any = None,
+    keep: int = 5,
+    states: StateTable | None = None,
+) -> InstantiationResult:
+    """The mappings ξi of ``entry`` in ``env`` with the highest ``score``, best first.
+
+    At most ``keep`` forms are returned (ties broken by the form's text, so the order is
+    deterministic). ``grounder.rho(desc, obj, env, ctx)`` is only called when the
+    approximation is needed. ``states`` (category → state names) lets impossible state
+    atoms be rejected before scoring.
+    """
+    STATS["calls"] += 1
+    domains = variable_domains(entry, env, states, top_k=top_k)
+    space = _product(domains)
+    approximated = space > exact_limit
+    if approximated:
+        STATS["approximated"] += 1
+        rho = _rho_table(clause, env, grounder, ctx)
+        k, limit = top_k, exact_limit
+        valid = _valid_forms(entry, _restrict(domains, entry, env, rho, k, limit), env, states)
+        # The cut may leave only clashing objects (two variables wanting the same one):
+        # widen it a few times before giving up on the entry.
+        for _ in range(_WIDENINGS):
+            if valid:
+                break
+            k, limit = k * 2, limit * 4
+            valid = _valid_forms(entry, _restrict(domains, entry, env, rho, k, limit), env, states)
+    else:
+        valid = _valid_forms(entry, domains, env, states)
+    scored = [(float(score(form)), str(form), form) for form in valid]
+    STATS["explored"] += len(scored)
+    if not scored:
+        STATS["empty"] += 1
+    scored.sort(key=lambda t: (-t[0], t[1]))
+    return InstantiationResult([f for _, _, f in scored[:keep]], approximated, len(scored), space)
+
+
+def instantiate_all(
+    entries: Iterable[LexicalEntry],
+    clause: Clause,
+    env: Environment,
+    grounder: Any,
+    score: Score,
+    **kwargs: Any,
+) -> list[InstantiationResult]:
+    """:func:`instantiate` for several entries (sharing the ρ table), in the given order."""
+    return [instantiate(e, clause, env, grounder, score, **kwargs) for e in entries]

@@ -1,0 +1,212 @@
+"""Environment-driven search for logical forms of unseen verbs (the paper's Section 7).
+
+The lexicon cannot help with a verb never seen in training, nor with an environment unlike
+every anchoring. The search builds candidate postconditions from the environment itself:
+
+1. the *referred objects* are the best grounding (argmax of ρ) of every description of the
+   clause ci and of the previous clause ci−1, plus the robot;
+2. the *candidate literals* are the fluent atoms over those objects that are false in the
+   environment — ``(Near Robot o)``, ``(Grasping Robot o)``, ``(On a b)``, ``(In a b)`` and
+   ``(state o S)`` for the state names S an object of o's category can have — and the
+   negations of those that are true, each passing :func:`literal_plausible`;
+3. every literal becomes a logical form with an empty anchoring (objects generalized to
+   variables, state names kept) and is scored;
+4. pairwise conjunctions of the ``beam`` best forms are scored in turn, and this repeats
+   while the best score rises and new conjunctions remain, for at most ``max_rounds``
+   rounds.
+
+Every scored form counts as *explored*.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from envlex.language.clause import Clause
+from envlex.semantics.instantiate import (
+    Score,
+    StateTable,
+    literal_plausible,
+    physically_plausible,
+)
+from envlex.semantics.logical_form import (
+    LexicalEntry,
+    LogicalForm,
+    Postcondition,
+    objects_of,
+    substitute,
+)
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
+
+__all__ = [
+    "SearchResult",
+    "candidate_literals",
+    "physically_plausible",
+    "referred_objects",
+    "search",
+    "state_names_for",
+]
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The best forms found, best first, and how many forms were scored."""
+
+    forms: list[LogicalForm]
+    explored: int
+    rounds: int = 0
+    objects: tuple[str, ...] = ()
+
+    @property
+    def best(self) -> LogicalForm | None:
+        return self.forms[0] if self.forms else None
+
+
+def referred_objects(
+    clause: Clause, prev_clause: Clause | None, env: Environment, grounder: Any, ctx: Any = None
+) -> tuple[str, ...]:
+    """The argmax-ρ object of every description of ``clause`` and ``prev_clause``, sorted."""
+    out: set[str] = set()
+    for c in (clause, prev_clause):
+        if c is None:
+            continue
+        for d in c.descriptions:
+            obj = grounder.best(d, env, ctx) if grounder is not None else None
+            if isinstance(obj, tuple | list):  # tolerate (object, score) answers
+                obj = obj[0] if obj else None
+            if obj and obj in env.by_name and obj != ROBOT:
+                out.add(obj)
+    return tuple(sorted(out))
+
+
+def state_names_for(obj: str, env: Environment, states: StateTable | None) -> frozenset[str]:
+    """State names ``obj`` can have: the table's for its category, those true of it or of
+    another object of its category in ``env``."""
+    cat = category_of(obj)
+    names = set(states.get(cat, ())) if states is not None else set()
+    for a in env.atoms:
+        if a.pred == "state" and len(a.args) == 2 and category_of(a.args[0]) == cat:
+            names.add(a.args[1])
+    return frozenset(names)
+
+
+def _literal(a: Atom, env: Environment) -> Literal:
+    # A true atom can only change by becoming false: propose its negation.
+    return Literal(a, a not in env.atoms)
+
+
+def candidate_literals(
+    objects: Iterable[str], env: Environment, states: StateTable | None = None
+) -> list[Literal]:
+    """Step 2: the literals over ``objects`` (and the robot) that would change ``env``, sorted."""
+    objs = sorted(set(objects) - {ROBOT})
+    atoms: list[Atom] = []
+    for o in objs:
+        atoms.append(Atom("Near", (ROBOT, o)))
+        atoms.append(Atom("Grasping", (ROBOT, o)))
+        atoms.extend(Atom("state", (o, s)) for s in sorted(state_names_for(o, env, states)))
+    for a, b in itertools.permutations(objs, 2):
+        atoms.append(Atom("On", (a, b)))
+        atoms.append(Atom("In", (a, b)))
+    lits = (_literal(a, env) for a in atoms)
+    return sorted(lit for lit in lits if literal_plausible(lit, env, states))
+
+
+def _rank(pool: Mapping[Postcondition, tuple[float, str, LogicalForm]]) -> list[Postcondition]:
+    return sorted(pool, key=lambda p: (-pool[p][0], pool[p][1]))
+
+
+def search(
+    clause: Clause,
+    prev_clause: Clause | None,
+    env: Environment,
+    grounder: Any,
+    score: Score,
+    verb: str,
+    *,
+    beam: int = 200,
+    max_rounds: int = 3,
+    ctx: Any = None,
+    states: StateTable | None = None,
+    max_candidates: int = 2000,
+    max_atoms: int | None = 4,
+) -> SearchResult:
+    """Section 7's search: the ``beam`` best forms found for ``clause`` in ``env``, best first.
+
+    ``verb`` names the entries born here (normally the clause's verb key); ``states`` maps
+    a category to its state names (see :func:`envlex.semantics.lexicon.state_catalog`);
+    ``max_rounds`` caps the conjunction rounds, ``max_candidates`` the conjunctions scored in
+    one round (pairs with the best frontier forms first) and ``max_atoms`` their size
+    (``None``: no cap). The caps keep a clause's search well under a second with the model's
+    features; without them a clause naming five objects can score ten thousand forms.
+    """
+    objects = referred_objects(clause, prev_clause, env, grounder, ctx)
+    pool: dict[Postcondition, tuple[float, str, LogicalForm]] = {}
+
+    def add(post: Postcondition) -> float:
+        form = _quick_form(verb, post)
+        s = float(score(form))
+        pool[post] = (s, str(form), form)
+        return s
+
+    for lit in candidate_literals(objects, env, states):
+        add(frozenset([lit]))
+    explored = len(pool)
+    best = max((v[0] for v in pool.values()), default=float("-inf"))
+    frontier = set(pool)
+    rounds = 0
+    while frontier and rounds < max_rounds:
+        rounds += 1
+        top = _rank(pool)[:beam]
+        new_front = [p for p in top if p in frontier]
+        fresh: set[Postcondition] = set()
+        for f, b in itertools.product(new_front, top):
+            if len(fresh) >= max_candidates:
+                break
+            if f == b or (b in frontier and _rank_less(pool, b, f)):
+                continue  # each unordered pair of frontier forms once
+            post = f | b
+            if post in pool or post in fresh:
+                continue
+            if max_atoms is not None and len(post) > max_atoms:
+                continue
+            if physically_plausible(post, env, states):
+                fresh.add(post)
+        if not fresh:
+            break
+        round_best = max(add(p) for p in sorted(fresh, key=_post_key))
+        explored += len(fresh)
+        frontier = fresh
+        if round_best <= best:
+            break
+        best = round_best
+    forms = [
+        LogicalForm.from_postcondition(verb, p, anchored=False, source="search")
+        for p in _rank(pool)[:beam]
+    ]
+    return SearchResult(forms, explored, rounds, objects)
+
+
+def _quick_form(verb: str, post: Postcondition) -> LogicalForm:
+    # Scoring needs the postcondition and the (empty) anchoring, not the canonical variable
+    # numbering, which costs most of the search's own time: the returned forms get it.
+    objs = objects_of(post)
+    mapping = {o: f"?v{k}" for k, o in enumerate(objs)}
+    entry = LexicalEntry(verb, substitute(post, mapping), (), "search")
+    form = LogicalForm(entry, tuple(sorted((v, o) for o, v in mapping.items())))
+    form.__dict__["postcondition"] = post  # known: fill the cached property
+    return form
+
+
+def _rank_less(
+    pool: Mapping[Postcondition, tuple[float, str, LogicalForm]], a: Postcondition, b: Postcondition
+) -> bool:
+    sa, sb = pool[a], pool[b]
+    return (-sa[0], sa[1]) < (-sb[0], sb[1])
+
+
+def _post_key(post: Postcondition) -> tuple[str, ...]:
+    return tuple(sorted(str(lit) for lit in post))

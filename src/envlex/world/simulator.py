@@ -1,0 +1,360 @@
+"""Execute ``domains/household.pddl`` on environments: the one model of physics.
+
+The domain is parsed once with the ``pddl`` package; each grounded action is compiled on
+first use into a residual precondition and a list of conditional literal effects, with
+everything that only depends on static facts (affordances, wiring) already decided. A step
+then only evaluates fluent literals, so it takes microseconds.
+
+Semantics are standard PDDL: preconditions and effect conditions are evaluated in the state
+before the action, deletes are applied before adds.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import pddl
+from pddl.logic.base import And, ExistsCondition, ForallCondition, Imply, Not, Or
+from pddl.logic.effects import Forall, When
+from pddl.logic.predicates import EqualTo, Predicate
+from pddl.logic.terms import Variable
+
+from envlex.config import DOMAIN_FILE
+from envlex.planning.pddl import Naming, ground_action, naming, typed_objects
+from envlex.world.action import ACTION_NAMES, KEEP_RELATIONS, Action
+from envlex.world.environment import ROBOT, Environment
+
+Fact = tuple[str, ...]
+# A residual condition: True/False, ("lit", fact, positive), ("and", parts), ("or", parts).
+Cond = Any
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """The outcome of one action: next env (unchanged if inapplicable) and why it failed."""
+
+    env: Environment
+    applicable: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """The outcome of a sequence: final env, count of inapplicable actions, per-step results."""
+
+    env: Environment
+    inapplicable: int
+    steps: tuple[StepResult, ...] = field(default=(), repr=False)
+
+
+@dataclass
+class _Grounded:
+    """A grounded action: precondition conjuncts (text, residual); effects compiled lazily."""
+
+    pre: tuple[tuple[str, Cond], ...]
+    binding: dict[str, str]
+    effects: tuple[tuple[Cond, bool, Fact], ...] | None = None
+
+
+def _and(parts: list[Cond]) -> Cond:
+    out = []
+    for p in parts:
+        if p is False:
+            return False
+        if p is not True:
+            out.extend(p[1] if p[0] == "and" else [p])
+    return True if not out else out[0] if len(out) == 1 else ("and", tuple(out))
+
+
+def _or(parts: list[Cond]) -> Cond:
+    out = []
+    for p in parts:
+        if p is True:
+            return True
+        if p is not False:
+            out.append(p)
+    return False if not out else out[0] if len(out) == 1 else ("or", tuple(out))
+
+
+def _holds(c: Cond, state: frozenset[Fact] | set[Fact]) -> bool:
+    if c is True or c is False:
+        return c
+    kind = c[0]
+    if kind == "lit":
+        return (c[1] in state) == c[2]
+    if kind == "and":
+        return all(_holds(p, state) for p in c[1])
+    return any(_holds(p, state) for p in c[1])
+
+
+def _operands(f: Any) -> Sequence[Any]:
+    return f.operands if isinstance(f, And | Or) else ()
+
+
+class Simulator:
+    """Executes the household domain (parsed once) on VEIL environments."""
+
+    def __init__(self, domain_file: str | None = None) -> None:
+        self.domain = pddl.parse_domain(str(domain_file or DOMAIN_FILE))
+        self.schemas = {str(a.name): a for a in self.domain.actions}
+        self._parents = {str(k): (str(v) if v else None) for k, v in self.domain.types.items()}
+        self.fluents = frozenset(self._effect_predicates())
+        self._cache: dict[tuple[int, str, tuple[str, ...]], _Grounded] = {}
+        self._ctx: dict[int, tuple[Naming, frozenset[Fact], dict[str, tuple[str, ...]]]] = {}
+
+    # ------------------------------------------------------------------ compilation
+
+    def _effect_predicates(self) -> Iterator[str]:
+        def walk(e: Any) -> Iterator[str]:
+            if isinstance(e, Predicate):
+                yield str(e.name)
+            elif isinstance(e, Not):
+                yield from walk(e.argument)
+            elif isinstance(e, When | Forall):
+                yield from walk(e.effect)
+            else:
+                for o in _operands(e):
+                    yield from walk(o)
+
+        for a in self.domain.actions:
+            yield from walk(a.effect)
+
+    def _is_subtype(self, t: str, of: str) -> bool:
+        while t is not None:
+            if t == of:
+                return True
+            t = self._parents.get(t)
+        return of == "object"
+
+    def _context(self, nm: Naming) -> tuple[Naming, frozenset[Fact], dict[str, tuple[str, ...]]]:
+        ctx = self._ctx.get(id(nm))
+        if ctx is None or ctx[0] is not nm:
+            direct = typed_objects(nm)
+            domains: dict[str, tuple[str, ...]] = {}
+            for t in set(self._parents) | {"object"}:
+                objs = [o for dt, os in direct.items() if self._is_subtype(dt, t) for o in os]
+                domains[t] = tuple(sorted(set(objs)))
+            for c in self.domain.constants:
+                tag = str(c.type_tag)
+                for t in domains:
+                    if self._is_subtype(tag, t) and str(c.name) not in domains[t]:
+                        domains[t] = (*domains[t], str(c.name))
+            ctx = (nm, nm.statics, domains)
+            self._ctx[id(nm)] = ctx
+        return ctx
+
+    @staticmethod
+    def _term(t: Any, b: Mapping[str, str]) -> str:
+        return b[str(t.name)] if isinstance(t, Variable) else str(t.name)
+
+    def _cond(self, f: Any, b: Mapping[str, str], ctx: tuple) -> Cond:
+        statics, domains = ctx[1], ctx[2]
+        if isinstance(f, Predicate):
+            fact = (str(f.name), *(self._term(t, b) for t in f.terms))
+            if fact[0] not in self.fluents:
+                return fact in statics
+            return ("lit", fact, True)
+        if isinstance(f, EqualTo):
+            return self._term(f.left, b) == self._term(f.right, b)
+        if isinstance(f, Not):
+            inner = self._cond(f.argument, b, ctx)
+            if inner is True or inner is False:
+                return not inner
+            if inner[0] == "lit":
+                return ("lit", inner[1], not inner[2])
+            return self._negate(inner)
+        if isinstance(f, And):
+            return _and([self._cond(o, b, ctx) for o in f.operands])
+        if isinstance(f, Or):
+            return _or([self._cond(o, b, ctx) for o in f.operands])
+        if isinstance(f, Imply):
+            a, c = f.operands[0], f.operands[1]
+            return _or([self._cond(Not(a), b, ctx), self._cond(c, b, ctx)])
+        if isinstance(f, ForallCondition | ExistsCondition):
+            parts = [
+                self._cond(f.condition, nb, ctx) for nb in self._bindings(f.variables, b, domains)
+            ]
+            return _and(parts) if isinstance(f, ForallCondition) else _or(parts)
+        if f is None:
+            return True
+        raise ValueError(f"unsupported condition {f!r}")
+
+    def _negate(self, c: Cond) -> Cond:
+        if c is True or c is False:
+            return not c
+        if c[0] == "lit":
+            return ("lit", c[1], not c[2])
+        parts = [self._negate(p) for p in c[1]]
+        return _or(parts) if c[0] == "and" else _and(parts)
+
+    def _bindings(
+        self,
+        variables: Iterable[Variable],
+        b: Mapping[str, str],
+        domains: Mapping[str, tuple[str, ...]],
+    ) -> Iterator[dict[str, str]]:
+        vs = sorted(variables, key=lambda v: str(v.name))
+        doms = [
+            domains[str(next(iter(v.type_tags)))] if v.type_tags else domains["object"] for v in vs
+        ]
+        for combo in itertools.product(*doms):
+            nb = dict(b)
+            nb.update((str(v.name), o) for v, o in zip(vs, combo, strict=True))
+            yield nb
+
+    def _effects(self, e: Any, b: Mapping[str, str], cond: Cond, ctx: tuple, out: list) -> None:
+        if cond is False:
+            return
+        if isinstance(e, Predicate):
+            out.append((cond, True, (str(e.name), *(self._term(t, b) for t in e.terms))))
+        elif isinstance(e, Not):
+            p = e.argument
+            out.append((cond, False, (str(p.name), *(self._term(t, b) for t in p.terms))))
+        elif isinstance(e, When):
+            self._effects(e.effect, b, _and([cond, self._cond(e.condition, b, ctx)]), ctx, out)
+        elif isinstance(e, Forall):
+            for nb in self._bindings(e.variables, b, ctx[2]):
+                self._effects(e.effect, nb, cond, ctx, out)
+        elif isinstance(e, And):
+            for o in e.operands:
+                self._effects(o, b, cond, ctx, out)
+        elif e is None:
+            return
+        else:
+            raise ValueError(f"unsupported effect {e!r}")
+
+    def _ground(self, nm: Naming, schema: str, args: tuple[str, ...]) -> _Grounded:
+        key = (id(nm), schema, args)
+        g = self._cache.get(key)
+        if g is not None:
+            return g
+        ctx = self._context(nm)
+        act = self.schemas[schema]
+        params = list(act.parameters)
+        if len(params) != len(args):
+            raise ValueError(f"{schema} takes {len(params)} PDDL arguments, got {len(args)}")
+        b = {str(p.name): a for p, a in zip(params, args, strict=True)}
+        pre: list[tuple[str, Cond]] = []
+        for p, a in zip(params, args, strict=True):
+            tag = str(next(iter(p.type_tags))) if p.type_tags else "object"
+            if a not in ctx[2][tag]:
+                pre.append((f"{a} is a {tag}", False))
+        conj = (
+            _operands(act.precondition) if isinstance(act.precondition, And) else [act.precondition]
+        )
+        for c in conj:
+            if c is not None:
+                pre.append((_ground_text(c, b), self._cond(c, b, ctx)))
+        g = _Grounded(tuple(pre), b)
+        if len(self._cache) > 200_000:  # bound memory over very long runs
+            self._cache.clear()
+        self._cache[key] = g
+        return g
+
+    def _effects_of(
+        self, nm: Naming, schema: str, g: _Grounded
+    ) -> tuple[tuple[Cond, bool, Fact], ...]:
+        if g.effects is None:
+            out: list = []
+            self._effects(self.schemas[schema].effect, g.binding, True, self._context(nm), out)
+            g.effects = tuple(out)
+        return g.effects
+
+    # ------------------------------------------------------------------ execution
+
+    def _prepare(
+        self, env: Environment, action: Action
+    ) -> tuple[Naming, str, _Grounded | None, str]:
+        nm = naming(env)
+        try:
+            schema, args = ground_action(action, env, nm)
+        except ValueError as exc:
+            return nm, "", None, str(exc)
+        return nm, schema, self._ground(nm, schema, args), ""
+
+    def step(self, env: Environment, action: Action) -> StepResult:
+        """Apply ``action``; if a precondition fails, ``env`` is returned unchanged."""
+        nm, schema, g, why = self._prepare(env, action)
+        if g is None:
+            return StepResult(env, False, why)
+        state = {nm.atom(a) for a in env.atoms}
+        for text, c in g.pre:
+            if not _holds(c, state):
+                return StepResult(env, False, f"{action}: precondition {text} does not hold")
+        adds, dels = set(), set()
+        for c, positive, fact in self._effects_of(nm, schema, g):
+            if c is True or _holds(c, state):
+                (adds if positive else dels).add(fact)
+        new = (state - dels) | adds
+        if new == state:
+            return StepResult(env, True)
+        added = [nm.veil_atom(t) for t in new - state]
+        removed = [nm.veil_atom(t) for t in state - new]
+        return StepResult(env.apply(added, removed), True)
+
+    def run(self, env: Environment, actions: Iterable[Action]) -> RunResult:
+        """Apply actions in turn; inapplicable ones have no effect and are counted."""
+        steps = []
+        bad = 0
+        for act in actions:
+            r = self.step(env, act)
+            bad += not r.applicable
+            env = r.env
+            steps.append(r)
+        return RunResult(env, bad, tuple(steps))
+
+    def applicable(self, env: Environment, action: Action) -> bool:
+        """Whether every precondition of ``action`` holds in ``env``."""
+        nm, _, g, _ = self._prepare(env, action)
+        if g is None:
+            return False
+        state = {nm.atom(a) for a in env.atoms}
+        return all(_holds(c, state) for _, c in g.pre)
+
+    def applicable_actions(self, env: Environment) -> list[Action]:
+        """Every applicable VEIL action in ``env``, sorted."""
+        names = [n for n in env.names if n != ROBOT]
+        cands: list[Action] = [Action("wait")]
+        for n in names:
+            cands += [
+                Action(a, (n,))
+                for a in ("moveto", "grasp", "release", "turn", "press", "open", "close")
+            ]
+            cands.append(Action("pour", (n,)))
+            for m in names:
+                if m != n:
+                    cands += [
+                        Action(a, (n, m))
+                        for a in ("place", "pour", "add", "scoop", "squeeze", "insert")
+                    ]
+                    cands += [Action("keep", (n, r, m)) for r in KEEP_RELATIONS]
+        assert {c.name for c in cands} == set(ACTION_NAMES)
+        nm = naming(env)
+        state = {nm.atom(a) for a in env.atoms}
+        out = []
+        for act in cands:
+            # cheap static filter first: most candidates fail on a static fact at grounding
+            try:
+                schema, args = ground_action(act, env, nm)
+            except ValueError:
+                continue
+            g = self._ground(nm, schema, args)
+            if all(_holds(c, state) for _, c in g.pre):
+                out.append(act)
+        return sorted(out)
+
+
+def _ground_text(f: Any, b: Mapping[str, str]) -> str:
+    text = " ".join(str(f).split())
+    return re.sub(r"\?[\w-]+", lambda m: b.get(m.group(0)[1:], m.group(0)), text)
+
+
+@lru_cache(maxsize=1)
+def default_simulator() -> Simulator:
+    """The shared simulator instance (the domain is parsed once per process)."""
+    return Simulator()

@@ -1,0 +1,104 @@
+"""The bundled demo: its data agrees with the domain, teaches a dozen verbs, and runs."""
+
+from __future__ import annotations
+
+import io
+import json
+
+from conftest import needs_veil
+
+from envlex.demo import (
+    DEMO_DIR,
+    demo_corpus,
+    demo_instructions,
+    demo_verbs,
+    load_demo_examples,
+    run_demo,
+)
+from envlex.semantics.lexicon import training_instances, verb_key
+from envlex.world.envfile import read_environment_file
+
+
+def test_every_demonstrated_action_is_applicable_and_changes_something() -> None:
+    # load_demo_examples raises FormatError on any action the domain does not allow.
+    examples = load_demo_examples()
+    assert len(examples) >= 30
+    for ex in examples:
+        assert len(ex.demo.environments) == len(ex.demo.actions) + 1
+        for i in range(len(ex.clauses)):
+            before, acts, after = ex.segment(i)
+            assert acts, (ex.id, i)
+            assert before.changed(after), f"example {ex.id} clause {i} changes nothing"
+
+
+def test_the_demo_teaches_a_dozen_verbs_and_tests_unseen_ones() -> None:
+    examples = load_demo_examples()
+    verbs = demo_verbs(examples)
+    assert len(verbs) >= 12
+    # Each verb has at least one non-empty demonstrated postcondition to learn from.
+    learned = {t.verb for t in training_instances(examples) if t.postcondition}
+    assert set(verbs) <= learned
+    instructions = demo_instructions()
+    assert len(instructions) >= 3
+    words = {verb_key(w.strip(".,").lower()) for ins in instructions for w in ins.text.split()}
+    assert words & {"switch", "drizzle"} and not {"switch", "drizzle"} & set(verbs)
+    for ins in instructions:
+        read_environment_file(ins.env_file)  # valid, and present
+
+
+def test_demo_corpus_interface() -> None:
+    corpus = demo_corpus()
+    assert corpus.train_ids == tuple(range(len(corpus.items)))
+    assert corpus[3].text == corpus.items[3].text
+    assert [e.id for e in corpus.examples([1, 2])] == [1, 2]
+
+
+def test_run_demo_with_a_fake_runner() -> None:
+    seen = {}
+
+    def runner(**kw):  # type: ignore[no-untyped-def]
+        seen.update(kw)
+        kw["out"].write("ran\n")
+        return 0
+
+    buf = io.StringIO()
+    assert run_demo(buf, planner="symk", runner=runner) == 0
+    assert buf.getvalue() == "ran\n" and seen["planner"] == "symk"
+
+
+def test_run_demo_end_to_end_on_an_unseen_verb(demo_model_file) -> None:
+    from envlex.model.store import load_model
+
+    stored = load_model(demo_model_file)
+    unseen = [k + 1 for k, ins in enumerate(demo_instructions()) if "never" in ins.note]
+    assert unseen
+    buf = io.StringIO()
+    assert run_demo(buf, quiet=True, as_json=True, stored=stored, only=unseen[:1]) == 0
+    doc = json.loads(buf.getvalue())
+    assert len(doc["train"]["verbs"]) >= 12
+    (run,) = doc["instructions"]
+    assert run["unseen_verbs"]
+    # The unseen verb gets a postcondition from the search, and the plan achieves it.
+    grounded = [c for c in run["clauses"] if c["grounded"]]
+    assert grounded and all(c["source"] == "search" for c in grounded)
+    assert run["actions"] and run["inapplicable"] == 0 and run["net_change"]["added"]
+
+
+def test_run_demo_text_output(demo_model_file) -> None:
+    from envlex.model.store import load_model
+
+    buf = io.StringIO()
+    assert run_demo(buf, quiet=True, stored=load_model(demo_model_file), only=[1]) == 0
+    text = buf.getvalue()
+    assert text.startswith("== envlex demo: trained on")
+    assert "verbs learned" in text and "== instruction 1" in text and "net change" in text
+
+
+@needs_veil
+def test_nothing_of_veil500_is_in_the_demo(corpus) -> None:
+    texts = {" ".join(corpus[i].text.lower().split()) for i in corpus.all_ids}
+    demo = json.loads((DEMO_DIR / "train.json").read_text())
+    for ex in demo["examples"]:
+        assert " ".join(ex["text"].lower().split()) not in texts
+    for ins in demo_instructions():
+        assert " ".join(ins.text.lower().split()) not in texts

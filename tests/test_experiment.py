@@ -1,0 +1,318 @@
+"""The Table 3 runner on fake systems: files, determinism, --jobs, interruption, the CLI."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import pytest
+
+from envlex.errors import InputError
+from envlex.evaluation.experiment import (
+    ROWS,
+    EvalText,
+    ResultWriter,
+    Row,
+    new_clause_report,
+    run_experiment,
+    select_rows,
+)
+from envlex.evaluation.system import ClauseTrace, TextInput, TextPrediction
+from envlex.language.clause import Clause
+from envlex.world.action import Action
+from envlex.world.environment import Environment, ObjectInfo, atom
+
+
+@dataclass(frozen=True)
+class Run:
+    env: Environment
+    inapplicable: int
+
+
+class FakeSim:
+    """moveto X makes the robot near X (too); every other action is inapplicable."""
+
+    def run(self, env, actions):
+        bad = 0
+        for a in actions:
+            if a.name != "moveto":
+                bad += 1
+                continue
+            env = env.apply([atom("Near", "Robot", a.args[0])])
+        return Run(env, bad)
+
+
+OBJS = tuple(ObjectInfo(f"Thing_{i}") for i in range(6)) + (ObjectInfo("Robot"),)
+
+
+def make_texts(n: int = 7) -> list[EvalText]:
+    out = []
+    for i in range(n):
+        env = Environment.make(OBJS, [])
+        gold = (Action("moveto", (f"Thing_{i % 6}",)), Action("moveto", (f"Thing_{(i + 1) % 6}",)))
+        inp = TextInput(100 + i, f"text {i}", (Clause("go"), Clause("go")), env)
+        out.append(
+            EvalText(100 + i, inp.text, env, gold, FakeSim().run(env, gold).env, (("corpus", inp),))
+        )
+    return out
+
+
+class Stateless:
+    """Moves to the text's first gold thing for even positions (a wrong one for odd), then
+    waits."""
+
+    grows = False
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def predict(self, inp: TextInput) -> TextPrediction:
+        i = int(inp.id) - 100
+        k = i % 6 if i % 2 == 0 else (i + 3) % 6
+        acts = (Action("moveto", (f"Thing_{k}",)), Action("wait"))
+        return TextPrediction(
+            acts, (ClauseTrace("go()", "(Near Robot X)", "fake", plan=("wait",)),)
+        )
+
+
+class Growing:
+    """Gets better with every text it has seen: its output depends on the order of texts."""
+
+    grows = True
+    name = "growing"
+
+    def __init__(self) -> None:
+        self.seen = 0
+
+    def predict(self, inp: TextInput) -> TextPrediction:
+        self.seen += 1
+        k = (int(inp.id) - 100) % 6 if self.seen > 3 else 5
+        return TextPrediction((Action("moveto", (f"Thing_{k}",)),))
+
+
+def factory(row: Row):
+    return Growing() if row.key in ("full", "test-only") else Stateless(row.key)
+
+
+SYSTEMS = "chance,ubl,veil,full,test-only,train-only"
+
+
+def run_once(tmp_path, name: str, jobs: int, texts=None):
+    rows = select_rows(SYSTEMS)
+    writer = ResultWriter(tmp_path / "results", stamp=name)
+    info = {"title": "fake", "seed": 1}
+    results = run_experiment(
+        rows,
+        texts or make_texts(),
+        factory,
+        FakeSim(),
+        jobs=jobs,
+        on_system=lambda r: writer.write(r, info),
+    )
+    return writer.dir, results
+
+
+def csv_without_seconds(path) -> list[list[str]]:
+    rows = list(csv.reader(io.StringIO(path.read_text())))
+    col = rows[0].index("seconds")
+    return [r[:col] + r[col + 1 :] for r in rows]
+
+
+def test_select_rows_order_parser_and_errors() -> None:
+    assert [r.key for r in select_rows("full,chance")] == ["chance", "full"]
+    assert [r.key for r in select_rows(None)] == [r.key for r in ROWS]
+    rows = select_rows("full,full-envlex", parser="envlex")
+    assert [r.parser for r in rows] == ["envlex", "envlex"]
+    assert select_rows("full")[0].parser == "corpus"
+    with pytest.raises(InputError, match="bogus"):
+        select_rows("full,bogus")
+    with pytest.raises(InputError, match="parser"):
+        select_rows("full", parser="stanford")
+
+
+def test_paper_figures_in_table_order() -> None:
+    got = [(r.label.split(" (")[0], r.paper_ied, r.paper_end) for r in ROWS]
+    assert got == [
+        ("Chance", "0.3", "0.5"),
+        ("Manually Defined Templates", "2.5", "1.8"),
+        ("UBL-Best Parse", "5.3", "6.9"),
+        ("VEIL", "14.8", "20.7"),
+        ("Model with only train-time lexicon induction", "20.8", "26.8"),
+        ("Model with only test-time lexicon induction", "21.9", "25.9"),
+        ("Full model", "22.3", "28.8"),
+        ("Full model without environment features", "16.0", "16.6"),
+        ("Full model", "", ""),
+    ]
+
+
+def test_writes_all_files_with_scores(tmp_path) -> None:
+    out, results = run_once(tmp_path, "a", jobs=1)
+    for name in ("table3.md", "table3.csv", "examples.jsonl", "run.json"):
+        assert (out / name).is_file(), name
+    assert (tmp_path / "results" / "latest").resolve() == out.resolve()
+    table = list(csv.DictReader(io.StringIO((out / "table3.csv").read_text())))
+    assert [r["system"].split(" (")[0] for r in table] == [
+        "Chance",
+        "UBL-Best Parse",
+        "VEIL",
+        "Model with only train-time lexicon induction",
+        "Model with only test-time lexicon induction",
+        "Full model",
+    ]
+    # Stateless: the 4 texts at even positions get the first of two gold steps right and
+    # the second wrong (IED 1/2), and half the changed atoms (END 1/2); the 3 others 0 and 0.
+    chance = table[0]
+    assert chance["texts"] == "7" and chance["paper_ied"] == "0.3"
+    assert chance["ied"] == chance["end"] == "28.6"
+    assert table[1]["ied"] == "" and table[1]["texts"] == "0"
+    assert "not reproduced" in (out / "table3.md").read_text()
+    recs = [json.loads(x) for x in (out / "examples.jsonl").read_text().splitlines()]
+    assert len(recs) == 5 * 7
+    assert {"system", "id", "clauses", "trace", "actions", "ied", "end"} <= set(recs[0])
+    assert recs[0]["trace"][0]["postcondition"] == "(Near Robot X)"
+    run = json.loads((out / "run.json").read_text())
+    assert run["seed"] == 1 and run["systems"]["chance"]["texts"] == 7
+    assert run["systems"]["chance"]["inapplicable_actions"] == 7  # the waits
+    assert [r.row.key for r in results] == [
+        "chance",
+        "ubl",
+        "veil",
+        "train-only",
+        "test-only",
+        "full",
+    ]
+
+
+def test_growing_system_runs_texts_in_order(tmp_path) -> None:
+    _, results = run_once(tmp_path, "a", jobs=1)
+    full = next(r for r in results if r.row.key == "full")
+    assert [t.id for t in full.texts] == [100 + i for i in range(7)]
+    # The first three texts are answered before it "learned" (Thing_5: in none of their
+    # gold sequences), so IED 0; after that one of two gold steps: IED 1/2.
+    assert [round(t.score.ied, 2) for t in full.texts][:3] == [0.0, 0.0, 0.0]
+    assert all(t.score.ied == 0.5 for t in full.texts[3:])
+
+
+def test_two_runs_give_identical_csv_apart_from_seconds(tmp_path) -> None:
+    a, _ = run_once(tmp_path, "a", jobs=1)
+    b, _ = run_once(tmp_path, "b", jobs=1)
+    assert csv_without_seconds(a / "table3.csv") == csv_without_seconds(b / "table3.csv")
+    assert (a / "examples.jsonl").read_bytes() == (b / "examples.jsonl").read_bytes()
+
+
+def test_jobs_two_equals_jobs_one(tmp_path) -> None:
+    a, ra = run_once(tmp_path, "a", jobs=1)
+    b, rb = run_once(tmp_path, "b", jobs=2)
+    assert csv_without_seconds(a / "table3.csv") == csv_without_seconds(b / "table3.csv")
+    assert (a / "examples.jsonl").read_bytes() == (b / "examples.jsonl").read_bytes()
+    assert [[t.id for t in r.texts] for r in ra] == [[t.id for t in r.texts] for r in rb]
+
+
+class Interrupting(Stateless):
+    def predict(self, inp):
+        raise KeyboardInterrupt
+
+
+def test_interrupt_keeps_finished_systems(tmp_path) -> None:
+    rows = select_rows("chance,veil")
+    writer = ResultWriter(tmp_path / "results", stamp="x")
+
+    def fac(row):
+        return Interrupting(row.key) if row.key == "veil" else Stateless(row.key)
+
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment(
+            rows,
+            make_texts(),
+            fac,
+            FakeSim(),
+            on_system=lambda r: writer.write(r, {"title": "fake"}),
+        )
+    table = list(csv.DictReader(io.StringIO((writer.dir / "table3.csv").read_text())))
+    assert [r["system"] for r in table] == ["Chance"]
+
+
+def test_writer_never_overwrites_a_run(tmp_path) -> None:
+    a = ResultWriter(tmp_path, stamp="same")
+    b = ResultWriter(tmp_path, stamp="same")
+    assert a.dir != b.dir and (tmp_path / "latest").resolve() == b.dir.resolve()
+
+
+def test_new_clause_report_counts_unseen_postconditions_and_new_verbs() -> None:
+    from envlex.semantics.logical_form import parse_postcondition
+    from envlex.world.veil import CorpusClause, Demonstration, Example
+
+    env0 = Environment.make(OBJS, [])
+    env1 = env0.apply([atom("Near", "Robot", "Thing_1")])
+    env2 = env1.apply([atom("Grasping", "Robot", "Thing_1")])
+    demo = Demonstration(
+        OBJS, (env0, env1, env2), (Action("moveto", ("Thing_1",)), Action("grasp", ("Thing_1",)))
+    )
+    ex = Example(
+        7, "go and zap", (CorpusClause(Clause("go"), 0, 0), CorpusClause(Clause("zap"), 1, 1)), demo
+    )
+    train = [SimpleNamespace(postcondition=parse_postcondition("(Near Robot Thing_3)"))]
+    full = SimpleNamespace(
+        texts=[
+            SimpleNamespace(
+                id=7,
+                prediction=TextPrediction(
+                    (),
+                    (
+                        ClauseTrace("go()", "(Near Robot Thing_1)", "lexicon"),
+                        ClauseTrace("zap()", "(Grasping Robot Thing_1)", "search"),
+                    ),
+                ),
+            )
+        ]
+    )
+    rep = new_clause_report(train, {"go"}, [ex], full)
+    assert rep["test_clauses_with_change"] == 2
+    assert rep["unseen_postcondition"] == 0.5  # (Near Robot ?v0) was seen, Grasping was not
+    assert rep["new_verbs"]["clauses"] == 1
+    assert rep["new_verbs"]["exact"] == 1.0 and rep["new_verbs"]["from_search"] == 1.0
+
+
+def test_cli_without_corpus_runs_the_demo(monkeypatch, capsys) -> None:
+    import envlex.cli.eval_cmd as cmd
+    import envlex.world.veil as veil
+
+    monkeypatch.setattr(veil, "find_corpus", lambda explicit=None: None)
+    called = {}
+    try:
+        import envlex.demo as demo
+    except ImportError:
+        demo = None
+    if demo is not None:
+        monkeypatch.setattr(demo, "run_demo", lambda **kw: called.setdefault("kw", kw) and 0)
+    args = SimpleNamespace(
+        jobs=1, limit=None, cache_dir=None, config=None, corpus=None, planner=None, quiet=True
+    )
+    status = cmd.run(args)
+    err = capsys.readouterr().err
+    assert "VEIL-500 not found" in err and "Looked in" in err
+    if demo is not None:
+        assert status == 0 and called["kw"]["quiet"] is True
+    else:
+        assert status == 1 and "not available" in err
+
+
+def test_cli_rejects_a_bad_corpus_dir(tmp_path) -> None:
+    import envlex.cli.eval_cmd as cmd
+
+    args = SimpleNamespace(
+        jobs=1,
+        limit=None,
+        cache_dir=None,
+        config=None,
+        corpus=str(tmp_path),
+        planner=None,
+        quiet=True,
+    )
+    with pytest.raises(InputError, match="not a VEIL-500 directory"):
+        cmd.run(args)
+    with pytest.raises(InputError, match="--jobs"):
+        cmd.run(SimpleNamespace(**{**vars(args), "jobs": 0}))

@@ -1,0 +1,146 @@
+"""The 16 CRF features on a small hand-made kitchen with a fake grounder."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from envlex.language.clause import Clause, Description, Relation
+from envlex.model.features import (
+    ENV_FEATURES,
+    FEATURE_NAMES,
+    INDEX,
+    ClauseContext,
+    FeatureStats,
+    PostInstance,
+    abstract_key,
+    abstract_pair_key,
+    concrete_key,
+    env_mask,
+    features,
+)
+from envlex.semantics.logical_form import LexicalEntry, LogicalForm, parse_postcondition
+from envlex.world.environment import Environment, ObjectInfo, atom
+
+
+class FakeGrounder:
+    """ρ = 1 when the description's head is part of the object's name, else 0."""
+
+    def rho(self, desc, obj, env, ctx=None):  # noqa: ANN001, ANN201
+        return 1.0 if desc.head and desc.head in obj.lower() else 0.0
+
+    def best(self, desc, env, ctx=None):  # noqa: ANN001, ANN201
+        for o in env.names:
+            if self.rho(desc, o, env, ctx) > 0:
+                return o
+        return None
+
+
+def kitchen() -> Environment:
+    objs = [
+        ObjectInfo("Robot"),
+        ObjectInfo("Cup_1", frozenset({"IsGraspable"})),
+        ObjectInfo("Table_1", frozenset({"IsPlaceableOn"})),
+        ObjectInfo("Sink_1", frozenset({"IsPlaceableOn"})),
+        ObjectInfo("Mug_1", frozenset({"IsGraspable"})),
+    ]
+    return Environment.make(objs, [atom("On", "Cup_1", "Sink_1"), atom("Near", "Robot", "Sink_1")])
+
+
+def form(post: str, verb: str = "put", anchoring: tuple = ()) -> LogicalForm:
+    lf = LogicalForm.from_postcondition(verb, parse_postcondition(post))
+    if anchoring:
+        lf = LogicalForm(LexicalEntry(lf.entry.verb, lf.entry.body, anchoring), lf.mapping)
+    return lf
+
+
+def stats() -> FeatureStats:
+    seqs = [
+        [
+            PostInstance("put", parse_postcondition("(On Cup_1 Table_1) & !(On Cup_1 Sink_1)")),
+            PostInstance("take", parse_postcondition("(Grasping Robot Mug_1)")),
+        ],
+        [PostInstance("put", parse_postcondition("(On Mug_2 Table_1)"))],
+    ]
+    objs = [
+        ObjectInfo("Cup_1", frozenset({"IsGraspable"})),
+        ObjectInfo("Mug_2", frozenset({"IsGraspable"})),
+    ]
+    return FeatureStats.build(seqs, objs, verb_key=str.lower)
+
+
+def test_sixteen_named_features_and_env_subset() -> None:
+    assert len(FEATURE_NAMES) == 16 == len(set(FEATURE_NAMES))
+    assert set(ENV_FEATURES) <= set(FEATURE_NAMES)
+    mask = env_mask()
+    assert mask.sum() == 16 - len(ENV_FEATURES) and all(mask[INDEX[n]] == 0 for n in ENV_FEATURES)
+
+
+def test_keys_reduce_objects() -> None:
+    lit = next(iter(parse_postcondition("(On Cup_1 Table_2)")))
+    assert concrete_key(lit) == "(On Cup Table)"
+    assert abstract_key(lit) == "(On ?0 ?1)"
+    a, b = sorted(parse_postcondition("(On Cup_1 Table_1) & (Grasping Robot Cup_1)"))
+    assert abstract_pair_key(a, b) == abstract_pair_key(b, a)
+    assert "Robot" in abstract_pair_key(a, b)
+
+
+def test_probabilities_from_counts() -> None:
+    st = stats()
+    assert st.n == 3 and st.n_verb["put"] == 2
+    assert st.prob("atom_abs", "(On ?0 ?1)") == 2 / 3
+    assert st.prob("atom_abs", "(On ?0 ?1)", "put") == 1.0
+    assert st.prob("atom", "(On Mug Table)", "take") == 0.0
+    assert st.prob("atom", "(On Cup Table)", "unknown-verb") == 0.0
+    # the transition (On ?0 ?1) -> (Grasping Robot ?0) was seen once, after 1 occurrence of the prev
+    assert st.transition("(On ?0 ?1)", "(Grasping Robot ?0)") == 1 / 2
+
+
+def test_feature_values_on_a_hand_made_clause() -> None:
+    env = kitchen()
+    clause = Clause(
+        "put",
+        (Description.from_text("cup"), Description.from_text("table")),
+        (Relation(0, 1, "on"),),
+    )
+    cc = ClauseContext(clause, env, FakeGrounder(), None, "put")
+    st = stats()
+    good = form("(On Cup_1 Table_1)", anchoring=(("?v0", "Cup_1"), ("?v1", "Table_1")))
+    bad = form("(On Mug_1 Sink_1)", anchoring=(("?v0", "Cup_1"), ("?v1", "Table_1")))
+    fg, fb = features(good, cc, st), features(bad, cc, st, source="search")
+    assert fg.shape == (16,)
+    assert fg[INDEX["obj_precision"]] == 1.0 and fg[INDEX["obj_recall"]] == 1.0
+    assert fb[INDEX["obj_precision"]] == 0.0
+    assert fg[INDEX["relation_consistency"]] == 1.0 and fb[INDEX["relation_consistency"]] == 0.0
+    assert fg[INDEX["anchor_similarity"]] == 1.0
+    # Mug vs Cup: different category, same affordances in the statistics -> half credit
+    assert 0 < fb[INDEX["anchor_similarity"]] < 1
+    assert fg[INDEX["source_search"]] == 0.0 and fb[INDEX["source_search"]] == 1.0
+    assert fg[INDEX["p_atom"]] == 1 / 3 and fg[INDEX["p_atom_verb"]] == 1 / 2
+    assert fg[INDEX["p_atom_abs_verb"]] == 1.0
+    # already true now -> a no-op: env features say so
+    noop = form("(On Cup_1 Sink_1)")
+    fn = features(noop, cc, st)
+    assert fn[INDEX["env_false_share"]] == 0.0 and fn[INDEX["env_plan_prior"]] == 1.0
+    assert fg[INDEX["env_false_share"]] == 1.0 and fg[INDEX["env_plan_prior"]] == 0.5
+
+
+def test_transition_feature_uses_previous_form() -> None:
+    env = kitchen()
+    cc = ClauseContext(
+        Clause("take", (Description.from_text("mug"),)), env, FakeGrounder(), None, "take"
+    )
+    st = stats()
+    prev = form("(On Cup_1 Table_1) & !(On Cup_1 Sink_1)")
+    cur = form("(Grasping Robot Mug_1)", verb="take")
+    with_prev = features(cur, cc, st, prev=prev)
+    without = features(cur, cc, st)
+    assert without[INDEX["transition"]] == 0.0 < with_prev[INDEX["transition"]]
+    np.testing.assert_array_equal(
+        np.delete(with_prev, INDEX["transition"]), np.delete(without, INDEX["transition"])
+    )
+
+
+def test_stats_round_trip_json() -> None:
+    st = stats()
+    back = FeatureStats.from_json(st.to_json())
+    assert back.to_json() == st.to_json()

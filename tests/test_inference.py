@@ -1,0 +1,318 @@
+"""Inference on small hand-made environments with a fake planner, simulator and grounder."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pytest
+from conftest import needs_veil
+
+from envlex.evaluation.system import TextInput
+from envlex.language.clause import Clause, Description
+from envlex.model.features import INDEX, N_FEATURES, FeatureStats
+from envlex.model.inference import Components, InferenceConfig, infer
+from envlex.model.systems import make_model_system
+from envlex.model.train import Model, build_instances, train_model
+from envlex.semantics.lexicon import Lexicon
+from envlex.semantics.logical_form import LogicalForm, format_postcondition, parse_postcondition
+from envlex.world.action import Action
+from envlex.world.environment import Environment, ObjectInfo, atom
+
+
+class FakeGrounder:
+    """ρ = 1 when the description's head is part of the object's name, else 0."""
+
+    def rho(self, desc, obj, env, ctx=None):  # noqa: ANN001, ANN201
+        return 1.0 if desc.head and desc.head in obj.lower() else 0.0
+
+    def best(self, desc, env, ctx=None):  # noqa: ANN001, ANN201
+        for o in env.names:
+            if self.rho(desc, o, env, ctx) > 0:
+                return o
+        return None
+
+
+@dataclass(frozen=True)
+class FakeContext:
+    recent: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class FakeSolution:
+    status: str
+    actions: tuple[Action, ...]
+
+
+class FakePlanner:
+    """Solves exactly the goals listed (by their text); one ``press`` action per literal."""
+
+    def __init__(self, solvable: set[str] | None = None) -> None:
+        self.solvable = solvable  # None: everything
+        self.calls: list[str] = []
+        self.effects: dict[Action, frozenset] = {}
+
+    def solve(self, env, goal, planner):  # noqa: ANN001, ANN201  (the solve_goal signature)
+        text = format_postcondition(goal)
+        self.calls.append(text)
+        if self.solvable is not None and text not in self.solvable:
+            return FakeSolution("unsolvable", ())
+        act = Action("press", (f"goal{len(self.effects)}",))
+        self.effects[act] = frozenset(goal)
+        return FakeSolution("solved", (act,))
+
+
+@dataclass(frozen=True)
+class FakeRun:
+    env: Environment
+    inapplicable: int = 0
+    steps: tuple = ()
+
+
+class FakeSimulator:
+    def __init__(self, planner: FakePlanner) -> None:
+        self.planner = planner
+
+    def run(self, env, actions):  # noqa: ANN001, ANN201
+        for a in actions:
+            goal = self.planner.effects[a]
+            env = env.apply(
+                [lit.atom for lit in goal if lit.positive],
+                [lit.atom for lit in goal if not lit.positive],
+            )
+        return FakeRun(env)
+
+
+def kitchen(cup: str = "Cup_1") -> Environment:
+    objs = [
+        ObjectInfo("Robot"),
+        ObjectInfo(cup, frozenset({"IsGraspable"})),
+        ObjectInfo("Mug_1", frozenset({"IsGraspable"})),
+        ObjectInfo("Table_1", frozenset({"IsPlaceableOn"})),
+        ObjectInfo("Sink_1", frozenset({"IsPlaceableOn"})),
+    ]
+    return Environment.make(objs, [atom("On", cup, "Sink_1")])
+
+
+def lf(post: str, verb: str = "put") -> LogicalForm:
+    return LogicalForm.from_postcondition(verb, parse_postcondition(post))
+
+
+@dataclass(frozen=True)
+class Res:
+    forms: list
+    explored: int
+    approximated: bool = False
+
+
+def comps(planner: FakePlanner, search_forms=None, **kw) -> Components:  # noqa: ANN001
+    def fake_search(clause, prev, env, grounder, score, verb, **_):  # noqa: ANN001, ANN202
+        forms = (search_forms or {}).get(clause.verb, [])
+        forms = [f for f in forms if all(o in env.by_name for o in f.objects)]
+        return Res(sorted(forms, key=lambda f: -score(f)), len(forms))
+
+    return Components(
+        FakeGrounder(),
+        planner,
+        FakeSimulator(planner),
+        search=fake_search,
+        solve=planner.solve,
+        solved="solved",
+        grounding_context=FakeContext,
+        **kw,
+    )
+
+
+def weights(**kw: float) -> np.ndarray:
+    w = np.zeros(N_FEATURES)
+    for k, v in kw.items():
+        w[INDEX[k]] = v
+    return w
+
+
+def text(clauses: list[Clause], env: Environment, tid: str = "t1") -> TextInput:
+    return TextInput(tid, " ".join(c.verb for c in clauses), tuple(clauses), env)
+
+
+PUT = Clause("put", (Description.from_text("cup"), Description.from_text("table")))
+NO_LEX = InferenceConfig(use_lexicon=False)
+
+
+def test_inference_picks_first_satisfiable_in_rank_order() -> None:
+    forms = {
+        "put": [lf("(On Cup_1 Table_1)"), lf("(On Mug_1 Table_1)"), lf("(Grasping Robot Mug_1)")]
+    }
+    # ranked by precision: Cup/Table first (1.0), Mug/Table (0.5), Mug alone (0)
+    planner = FakePlanner({"(On Mug_1 Table_1)", "(Grasping Robot Mug_1)"})
+    pred = infer(
+        text([PUT], kitchen()),
+        Lexicon(),
+        FeatureStats(),
+        weights(obj_precision=1.0),
+        comps(planner, forms),
+        NO_LEX,
+    )
+    tr = pred.trace[0]
+    assert planner.calls == ["(On Cup_1 Table_1)", "(On Mug_1 Table_1)"]
+    assert tr.postcondition == "(On Mug_1 Table_1)" and tr.planner_calls == 2
+    assert tr.source == "search" and tr.explored == 3 and len(pred.actions) == 1
+    assert tr.plan == tuple(str(a) for a in pred.actions)
+
+
+def test_planner_call_cap_and_unsatisfiable_clause_continues() -> None:
+    forms = {
+        "put": [lf("(On Cup_1 Table_1)"), lf("(On Mug_1 Table_1)")],
+        "take": [lf("(Grasping Robot Mug_1)", "take")],
+    }
+    take = Clause("take", (Description.from_text("mug"),))
+    planner = FakePlanner({"(Grasping Robot Mug_1)", "(On Mug_1 Table_1)"})
+    cfg = replace(NO_LEX, max_planner_calls=1)
+    pred = infer(
+        text([PUT, take], kitchen()),
+        Lexicon(),
+        FeatureStats(),
+        weights(obj_precision=1.0),
+        comps(planner, forms),
+        cfg,
+    )
+    first, second = pred.trace
+    assert first.postcondition == "" and first.planner_calls == 1 and first.plan == ()
+    assert second.postcondition == "(Grasping Robot Mug_1)"
+    assert len(pred.actions) == 1
+
+
+def test_lexicon_growth_across_two_texts() -> None:
+    frob = Clause("frobnicate", (Description.from_text("cup"),))
+    forms = {"frobnicate": [lf("(Grasping Robot Cup_1)", "frobnicate")]}
+    planner = FakePlanner()
+    comp = comps(planner, forms)  # real instantiate for the lexicon
+    lex = Lexicon()
+    w = weights(obj_precision=1.0, anchor_similarity=1.0, env_false_share=1.0)
+    p1 = infer(
+        text([frob], kitchen("Cup_1"), "t1"), lex, FeatureStats(), w, comp, InferenceConfig()
+    )
+    assert p1.trace[0].source == "search"
+    entries = lex.entries("frobnicate")
+    assert len(entries) == 1 and entries[0].anchor == {"?v0": "Cup_1"}
+    assert entries[0].origin == "test t1#0"
+    # Second text: another cup; the fake search proposes nothing there (its form names Cup_1)
+    p2 = infer(
+        text([frob], kitchen("Cup_2"), "t2"), lex, FeatureStats(), w, comp, InferenceConfig()
+    )
+    tr = p2.trace[0]
+    assert tr.source == "lexicon" and "test t1#0" in tr.origin
+    assert tr.postcondition == "(Grasping Robot Cup_2)"
+    assert len(lex) == 1  # a lexicon-sourced choice adds no entry
+
+
+def test_no_growth_when_switched_off() -> None:
+    frob = Clause("frobnicate", (Description.from_text("cup"),))
+    forms = {"frobnicate": [lf("(Grasping Robot Cup_1)", "frobnicate")]}
+    lex = Lexicon()
+    infer(
+        text([frob], kitchen()),
+        lex,
+        FeatureStats(),
+        weights(obj_precision=1.0),
+        comps(FakePlanner(), forms),
+        InferenceConfig(grow=False),
+    )
+    assert len(lex) == 0
+
+
+def test_real_semantics_with_fakes_and_beam() -> None:
+    # Real instantiate and search: the only graspable described object is the cup.
+    planner = FakePlanner()
+    comp = Components(
+        FakeGrounder(),
+        planner,
+        FakeSimulator(planner),
+        solve=planner.solve,
+        solved="solved",
+        grounding_context=FakeContext,
+    )
+    take = Clause("take", (Description.from_text("cup"),))
+    w = weights(obj_precision=1.0, obj_recall=1.0, env_plan_prior=0.5)
+    for beam in (1, 3):
+        pred = infer(
+            text([take, PUT], kitchen()),
+            Lexicon(),
+            FeatureStats(),
+            w,
+            comp,
+            InferenceConfig(beam=beam, search_rounds=1),
+        )
+        assert len(pred.trace) == 2 and pred.trace[0].explored > 0
+        assert "Cup_1" in pred.trace[0].postcondition
+
+
+def _model(lexicon: Lexicon) -> Model:
+    w = weights(obj_precision=1.0)
+    return Model(lexicon, FeatureStats(), w, w * 0, {})
+
+
+def test_variants() -> None:
+    planner = FakePlanner()
+    forms = {"frobnicate": [lf("(Grasping Robot Cup_1)", "frobnicate")]}
+    kw = {
+        "search": comps(planner, forms).search,
+        "solve": planner.solve,
+        "solved": "solved",
+        "grounding_context": FakeContext,
+    }
+    base = Lexicon()
+    base.add(lf("(On Cup_1 Table_1)").entry)
+    systems = {
+        v: make_model_system(v, _model(base), planner, FakeSimulator(planner), FakeGrounder(), **kw)
+        for v in ("full", "train-only", "test-only", "no-env")
+    }
+    assert not systems["train-only"].grows and systems["full"].grows and systems["test-only"].grows
+    assert len(systems["test-only"].lexicon) == 0 and len(systems["full"].lexicon) == 1
+    frob = Clause("frobnicate", (Description.from_text("cup"),))
+    systems["full"].predict(text([frob], kitchen()))
+    assert (
+        len(systems["full"].lexicon) == 2 and len(base) == 1
+    )  # the model's own lexicon is untouched
+    pred = systems["train-only"].predict(text([frob], kitchen()))
+    assert pred.actions == () and pred.trace[0].postcondition == ""
+    with pytest.raises(Exception, match="unknown model variant"):
+        make_model_system("nope", _model(base), planner, FakeSimulator(planner), FakeGrounder())
+
+
+@needs_veil
+def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
+    fit = corpus.examples(corpus.train_ids[:12])
+    tune = corpus.examples(corpus.train_ids[12:14])
+    planner = FakePlanner()
+    comp = Components(
+        FakeGrounder(),
+        planner,
+        FakeSimulator(planner),
+        solve=planner.solve,
+        solved="solved",
+        grounding_context=FakeContext,
+    )
+    cfg = {"iterations": 5, "search_rounds": 1, "search_max_candidates": 200}
+    model = train_model(fit, tune, comp, cfg)
+    assert model.meta["tuning"]["clauses"] > 0 and len(model.lexicon) > 0
+    assert model.meta["log_pl_end"] >= model.meta["log_pl_start"]
+    again = Model.from_json(model.to_json())
+    np.testing.assert_array_equal(again.weights, model.weights)
+    assert len(again.lexicon) == len(model.lexicon)
+    # deterministic: the same instances twice
+    cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
+    a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
+    b, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
+    assert all(
+        np.array_equal(x.feats, y.feats) and np.array_equal(x.gold, y.gold)
+        for x, y in zip(a, b, strict=True)
+    )
+    # exact gold: the demonstrated form is gold (added as a non-real row when missing);
+    # closest gold: when no candidate is exact, the real rows of highest Jaccard are gold
+    e, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, gold="exact")
+    c, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, gold="closest")
+    for x, y in zip(e, c, strict=True):
+        assert np.all(x.quality[x.gold] == 1.0)
+        best = y.quality[y.real].max() if y.real.any() else 0.0
+        if 0 < best < 1:
+            assert y.real[y.gold].all() and np.all(y.quality[y.gold] == best)

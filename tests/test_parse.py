@@ -1,0 +1,279 @@
+"""The shallow parser: control-flow graphs, reduction, robustness, and the corpus parse."""
+
+from __future__ import annotations
+
+import random
+import string
+import time
+
+import pytest
+from conftest import needs_veil
+
+from envlex.cli.parse_eval import compare, unlabelled_figures
+from envlex.errors import InputError
+from envlex.language.clause import Clause, Description
+from envlex.language.conditions import Condition, default_condition_holds, parse_condition
+from envlex.language.lexical import wordnet
+from envlex.language.parse import clauses_for, parse, parse_graph, reduce_graph
+from envlex.world.environment import Environment, ObjectInfo, atom
+
+
+def verbs(clauses: list[Clause]) -> list[str]:
+    return [c.verb for c in clauses]
+
+
+def heads(clause: Clause) -> list[str]:
+    return [d.head for d in clause.descriptions]
+
+
+def tv_env(on: bool) -> Environment:
+    atoms = [atom("state", "Tv_1", "IsOn")] if on else []
+    return Environment.make([ObjectInfo("Tv_1"), ObjectInfo("Remote_1")], atoms)
+
+
+# --------------------------------------------------------------------------- frames
+
+
+def test_frames_verbs_lemmas_relations() -> None:
+    out = parse("Fill the mug with water from the sink and put it into the microwave oven.")
+    assert verbs(out) == ["fill", "put"]
+    assert heads(out[0]) == ["mug", "water", "sink"]
+    assert [(r.left, r.right, r.word) for r in out[0].relations] == [
+        (0, 1, "with"), (0, 2, "from"), (1, 2, "from")]
+    assert out[1].descriptions[1] == Description("microwave oven", "oven", ("microwave",))
+    assert parse("Pouring the water into the mug")[0].verb == "pour"  # lemma via morphy
+
+
+def test_particles_before_and_after_the_object() -> None:
+    a, b = parse("Turn on the stove. Turn the stove off")
+    assert (a.verb, heads(a), a.particles) == ("turn", ["stove"], ("on",))
+    assert (b.verb, heads(b), b.particles) == ("turn", ["stove"], ("off",))
+    (c,) = parse("pick up the game")
+    assert heads(c) == ["game"] and c.particles == ("up",)
+
+
+def test_relative_clause_and_modifiers() -> None:
+    (c,) = parse("Take the big pot that already has some water in it")
+    assert c.descriptions[0].head == "pot"
+    assert c.descriptions[0].modifiers == ("big",)
+    assert "water" in c.descriptions[0].relative
+
+
+def test_duration() -> None:
+    (c,) = parse("Turn on the oven for 10minutes")
+    assert c.duration == 10.0 and heads(c) == ["oven"]
+    (d,) = parse("microwave the cup for thirty seconds")
+    assert d.duration == pytest.approx(0.5)
+
+
+# --------------------------------------------------------------------------- conjunctions
+
+
+def test_object_conjunction_is_split_into_frames() -> None:
+    out = parse("take the cup and bowl from the table")
+    assert [(c.verb, heads(c)) for c in out] == [
+        ("take", ["cup", "table"]), ("take", ["bowl", "table"])]
+    joined = reduce_graph(parse_graph("take the cup and bowl from the table",
+                                      split_conjunctions=False))
+    assert [(c.verb, heads(c)) for c in joined] == [("take", ["cup", "bowl", "table"])]
+
+
+def test_verb_conjunction_and_lists() -> None:
+    assert verbs(parse("Take the cup and place it on the table")) == ["take", "place"]
+    out = parse("Take all pots, cups, plates, and silverware and put them in the sink")
+    assert verbs(out) == ["take"] * 4 + ["put"]
+    assert [heads(c)[0] for c in out[:4]] == ["pots", "cups", "plates", "silverware"]
+    # A household noun that is also a WordNet verb stays a noun inside the list.
+    assert verbs(parse("Get the bag of chips and bowl on the table")) == ["get"]
+
+
+def test_run_on_text_without_punctuation() -> None:
+    assert verbs(parse("Boil water Add ramen noodles and cook until tender")) == [
+        "boil", "add", "cook"]
+    assert verbs(parse("Take the spoon scoop the ice cream")) == ["take", "scoop"]
+
+
+# --------------------------------------------------------------------------- anaphora
+
+
+def test_anaphora() -> None:
+    out = parse("Pick up the mug and put it in the sink, then fill them with water")
+    assert out[1].descriptions[0].head == "it" and out[1].descriptions[0].anaphor
+    assert out[2].descriptions[0].anaphor
+    assert not out[0].descriptions[0].anaphor
+
+
+# --------------------------------------------------------------------------- conditionals
+
+
+def test_if_node_has_two_successors_and_is_reduced_on_the_environment() -> None:
+    text = "If the tv is on, turn it off. Bring the remote"
+    g = parse_graph(text)
+    (cond,) = [n for n, d in g.nodes(data=True) if d["kind"] == "if"]
+    labels = {d["label"]: v for _, v, d in g.out_edges(cond, data=True)}
+    assert set(labels) == {"true", "false"}
+    assert g.nodes[labels["true"]]["clause"].verb == "turn"
+    assert g.nodes[labels["false"]]["clause"].verb == "bring"
+    c = g.nodes[cond]["condition"]
+    assert (c.kind, c.subject.head, c.predicate) == ("if", "tv", "on")
+    assert c.postcondition() == "exists ?x:tv. (on ?x)"
+    assert verbs(reduce_graph(g, tv_env(True))) == ["turn", "bring"]
+    assert verbs(reduce_graph(g, tv_env(False))) == ["bring"]
+    assert verbs(reduce_graph(g)) == ["turn", "bring"]  # no environment: branch taken
+    assert reduce_graph(g)[0].condition == c
+
+
+def test_condition_test_callback_and_unknown_default() -> None:
+    g = parse_graph("When the water is boiling, add the ramen and stir it. Serve it")
+    assert verbs(reduce_graph(g, tv_env(True), lambda c, e: False)) == ["serve"]
+    assert verbs(reduce_graph(g, tv_env(True), lambda c, e: True)) == ["add", "stir", "serve"]
+    # The default evaluator cannot tell whether water boils here: the branch is taken.
+    assert verbs(reduce_graph(g, tv_env(False))) == ["add", "stir", "serve"]
+
+
+def test_postposed_when_governs_the_frame_before_it() -> None:
+    g = parse_graph("Put the pot on the stove and turn off the stove when the water is boiling")
+    assert verbs(reduce_graph(g, tv_env(True), lambda c, e: False)) == ["put"]
+    out = reduce_graph(g)
+    assert verbs(out) == ["put", "turn"]
+    assert out[1].condition is not None and out[1].condition.subject.head == "water"
+
+
+def test_after_and_once_are_branching() -> None:
+    out = parse("After the water boils, add the ramen")
+    assert verbs(out) == ["add"] and out[0].condition.kind == "after"
+    g = parse_graph("Once it is boiling, open the lid")
+    assert any(d["kind"] == "if" for _, d in g.nodes(data=True))
+
+
+def test_until_is_temporal() -> None:
+    g = parse_graph("Pour the coffee into the mug until it is full, then add syrup")
+    (u,) = [n for n, d in g.nodes(data=True) if d["kind"] == "until"]
+    assert any(d["label"] == "repeat" for _, _, d in g.out_edges(u, data=True))
+    out = reduce_graph(g, tv_env(False), lambda c, e: False)  # until never branches
+    assert verbs(out) == ["pour", "add"]
+    assert out[0].condition.temporal and out[0].condition.predicate == "full"
+    assert out[1].condition is None
+
+
+def test_condition_without_comma_before_its_main_clause() -> None:
+    out = parse("Look for books and if you find any put them on the table")
+    assert verbs(out) == ["look", "put"]
+    assert out[1].condition is not None and out[1].condition.subject is None
+
+
+def test_parse_condition_patterns() -> None:
+    c = parse_condition("if", "there is water in the mug".split())
+    assert (c.subject.head, c.relation, c.obj.head) == ("water", "in", "mug")
+    c = parse_condition("until", "it reaches the top".split())
+    assert (c.subject.head, c.predicate) == ("it", "reach")
+    c = parse_condition("if", "the fridge is not open".split())
+    assert c.negated and c.postcondition() == "!(open ?x)".join(["exists ?x:fridge. ", ""])
+    assert parse_condition("if", []).predicate == ""
+
+
+def test_default_condition_holds() -> None:
+    env = Environment.make([ObjectInfo("Fridge_1")], [atom("state", "Fridge_1", "IsOpen")])
+    closed = Environment.make([ObjectInfo("Fridge_1")], [])
+    c = Condition("if", "the fridge is open", Description("fridge", "fridge"), "open")
+    assert default_condition_holds(c, env) is True
+    assert default_condition_holds(c, closed) is False
+    unknown = Condition("if", "the cat sleeps", Description("cat", "cat"), "sleep")
+    assert default_condition_holds(unknown, env) is None
+
+
+def test_sentence_ends_join_to_the_next_sentence() -> None:
+    g = parse_graph("Take the cup. Put it in the sink! Open the fridge")
+    frames = sorted(n for n, d in g.nodes(data=True) if d["kind"] == "frame")
+    assert [g.nodes[n]["sentence"] for n in frames] == [0, 1, 2]
+    assert all(g.has_edge(a, b) for a, b in zip(frames, frames[1:], strict=False))
+    assert g.graph["entry"] == frames[0]
+
+
+# --------------------------------------------------------------------------- robustness
+
+
+@pytest.mark.parametrize("text", ["", "   ", "\n\t", ".", "!!!,,,...???", "|||", "()[]{}",
+                                  "... -- ;; :: ''", "1 2 3 4"])
+def test_empty_and_punctuation_only_texts(text: str) -> None:
+    g = parse_graph(text)
+    assert reduce_graph(g) == [] and "entry" not in g.graph
+
+
+def test_non_ascii_text() -> None:
+    out = parse("Mettez la tasse ☕ sur la table, put the crème brûlée in the fridge — naïve café")
+    put = [c for c in out if c.verb == "put"]
+    assert put and heads(put[0])[:2] == ["brûlée", "fridge"]
+    assert put[0].descriptions[0].text == "crème brûlée"
+    assert parse("把杯子放在桌子上") == []  # one unknown "word": no frame
+
+
+def test_non_string_input_does_not_raise() -> None:
+    assert reduce_graph(parse_graph(None)) == []  # type: ignore[arg-type]
+
+
+def test_random_garbage_never_raises() -> None:
+    rng = random.Random(7)
+    alphabet = string.printable + "éü☕—“”’\u200b"
+    for _ in range(200):
+        text = "".join(rng.choice(alphabet) for _ in range(rng.randint(0, 80)))
+        assert isinstance(parse(text), list)
+
+
+def test_very_long_text_is_fast() -> None:
+    wordnet()  # loading WordNet once is not the parser's time
+    rng = random.Random(3)
+    vocab = ("take the cup and bowl from table , put it in sink . if tv is on turn off until "
+             "full then pour water for 5 minutes grab xbox controller near couch bring "
+             "me chips scoop ice cream into mug").split()
+    text = " ".join(rng.choice(vocab) for _ in range(10_000))
+    start = time.perf_counter()
+    out = parse(text)
+    assert time.perf_counter() - start < 3.0
+    assert len(out) > 100
+
+
+# --------------------------------------------------------------------------- corpus
+
+
+def test_compare_counts_multisets() -> None:
+    def cl(verb: str, word: str) -> Clause:
+        return Clause(verb, (Description.from_text(word),))
+
+    gold = [cl("Take", "cup"), cl("put", "it")]
+    same = compare([cl("take", "cup"), cl("put", "it")], gold)
+    assert same.summary()["verb_f1"] == 1.0 and same.exact == 1
+    half = compare([cl("put", "cups")], gold)
+    s = half.summary()
+    assert s["verb_precision"] == 1.0 and s["verb_recall"] == 0.5 and half.exact == 0
+    assert s["argument_head_f1"] == round(2 * 1 / 3, 4)  # "cups" matches "cup" by lemma
+
+
+@needs_veil
+def test_clauses_for_both_parsers(corpus) -> None:
+    ex = corpus[0]
+    assert clauses_for(ex, "corpus") == tuple(c.clause for c in ex.clauses)
+    mine = clauses_for(ex, "envlex")
+    assert [c.verb for c in mine][:4] == ["take", "fill", "place", "turn"]
+    with pytest.raises(InputError):
+        clauses_for(ex, "stanford")
+
+
+@needs_veil
+def test_agreement_on_a_training_sample(corpus) -> None:
+    from envlex.world.veil import tuning_split
+
+    _, tune = tuning_split(corpus.train_ids, seed=13)
+    total = None
+    for i in tune[:20]:
+        ex = corpus[i]
+        a = compare(parse(ex.text), [c.clause for c in ex.clauses])
+        total = a if total is None else total + a
+    assert total is not None and total.summary()["verb_recall"] > 0.7
+
+
+@needs_veil
+def test_unlabelled_texts_parse_without_exception(corpus) -> None:
+    figures = unlabelled_figures(corpus.root)
+    assert figures["texts"] == 650 and figures["exceptions"] == 0
+    assert figures["share_with_clause"] >= 0.95

@@ -1,0 +1,112 @@
+"""Environment-driven search (Section 7) on small hand-made environments."""
+
+from __future__ import annotations
+
+from envlex.language.clause import Clause, Description
+from envlex.semantics.logical_form import LogicalForm, parse_postcondition
+from envlex.semantics.search import candidate_literals, referred_objects, search
+from envlex.world.environment import Environment, ObjectInfo, atom, category_of
+
+G, ON = frozenset({"IsGraspable"}), frozenset({"IsPlaceableOn"})
+
+
+class NameGrounder:
+    """ρ = 1 when the description's head names the object's category (case-insensitive)."""
+
+    def rho(self, desc, obj, env, ctx=None):
+        return 1.0 if category_of(obj).lower() == desc.head.lower() else 0.0
+
+    def rank(self, desc, env, ctx=None):
+        return sorted(env.names, key=lambda o: (-self.rho(desc, o, env, ctx), o))
+
+    def best(self, desc, env, ctx=None):
+        top = self.rank(desc, env, ctx)
+        return top[0] if top and self.rho(desc, top[0], env, ctx) > 0 else None
+
+
+ENV = Environment.make(
+    [
+        ObjectInfo("Robot"),
+        ObjectInfo("Kettle_1", G | {"IsPourable"}),
+        ObjectInfo("Mug_1", G),
+        ObjectInfo("Stove_1", ON | {"Turnable"}),
+        ObjectInfo("Counter_1", ON),
+        ObjectInfo("Tv_1", frozenset({"Pressable"})),
+    ],
+    [atom("On", "Kettle_1", "Counter_1"), atom("Near", "Robot", "Counter_1"),
+     atom("state", "Tv_1", "IsOn")],
+)
+STATES = {"Stove": {"StoveFire1", "StoveFire2"}, "Kettle": {"Water"}}
+HEAT = Clause("heat", (Description.from_text("kettle"), Description.from_text("stove")))
+TARGET = parse_postcondition("(On Kettle_1 Stove_1) & (state Stove_1 StoveFire1)")
+
+
+def target_score(form: LogicalForm) -> float:
+    """+1 per literal of the target conjunction, −1 per other literal."""
+    post = form.postcondition
+    return len(post & TARGET) - len(post - TARGET)
+
+
+def test_referred_objects_use_both_clauses():
+    prev = Clause("take", (Description.from_text("mug"),))
+    assert referred_objects(HEAT, None, ENV, NameGrounder()) == ("Kettle_1", "Stove_1")
+    assert referred_objects(HEAT, prev, ENV, NameGrounder()) == ("Kettle_1", "Mug_1", "Stove_1")
+    unknown = Clause("heat", (Description.from_text("toaster"),))
+    assert referred_objects(unknown, None, ENV, NameGrounder()) == ()
+
+
+def test_candidate_literals_change_the_environment():
+    lits = candidate_literals(["Kettle_1", "Stove_1", "Tv_1"], ENV, STATES)
+    text = {str(lit) for lit in lits}
+    assert "(On Kettle_1 Stove_1)" in text
+    assert "(Grasping Robot Kettle_1)" in text
+    assert "(state Stove_1 StoveFire2)" in text and "(state Kettle_1 Water)" in text
+    assert "!(state Tv_1 IsOn)" in text  # a true atom is proposed negated
+    assert "(Grasping Robot Stove_1)" not in text  # not graspable
+    assert "(On Stove_1 Kettle_1)" not in text  # a stove is not carried
+    assert all(not ENV.holds([lit]) for lit in lits)  # each would change something
+
+
+def test_search_finds_a_two_atom_conjunction():
+    res = search(HEAT, None, ENV, NameGrounder(), target_score, "heat", states=STATES)
+    assert res.best is not None
+    assert res.best.postcondition == TARGET
+    assert res.best.entry.anchoring == ()
+    assert res.best.entry.source == "search" and res.best.entry.verb == "heat"
+    # State names stay concrete in the generalized body; objects become variables.
+    body = {str(lit) for lit in res.best.entry.body}
+    assert any("StoveFire1" in b for b in body)
+    assert not any("Kettle_1" in b or "Stove_1" in b for b in body)
+    singles = len(candidate_literals(res.objects, ENV, STATES))
+    assert singles < res.explored <= singles + singles * (singles - 1) // 2 + 2000
+    assert res.rounds >= 1
+    # The forms are sorted best first.
+    scores = [target_score(f) for f in res.forms]
+    assert scores == sorted(scores, reverse=True)
+
+
+def test_search_stops_when_the_score_does_not_rise():
+    flat = search(HEAT, None, ENV, NameGrounder(), lambda f: 0.0, "heat", states=STATES)
+    singles = len(candidate_literals(flat.objects, ENV, STATES))
+    assert flat.rounds == 1  # one round of conjunctions, no gain, stop
+    assert flat.explored > singles
+    none = search(HEAT, None, ENV, NameGrounder(), lambda f: 0.0, "heat", max_rounds=0)
+    assert none.explored == len(none.forms) == len(candidate_literals(none.objects, ENV))
+
+
+def test_search_beam_limits_the_result():
+    res = search(HEAT, None, ENV, NameGrounder(), target_score, "heat", states=STATES, beam=3)
+    assert len(res.forms) == 3
+    assert res.best is not None and res.best.postcondition == TARGET
+
+
+def test_search_is_deterministic():
+    a = search(HEAT, None, ENV, NameGrounder(), lambda f: 0.0, "heat", states=STATES)
+    b = search(HEAT, None, ENV, NameGrounder(), lambda f: 0.0, "heat", states=STATES)
+    assert a.forms == b.forms and a.explored == b.explored
+    assert [str(f) for f in a.forms] == sorted(str(f) for f in a.forms)
+
+
+def test_search_without_referred_objects_is_empty():
+    res = search(Clause("dance"), None, ENV, NameGrounder(), target_score, "dance")
+    assert res.forms == [] and res.explored == 0
