@@ -10,16 +10,16 @@
 ;   grasp O / release O (grasp O) / (release O)
 ;   keep O R O2         (keep O R' O2), R' = onto | into | inside for On | In | Inside
 ;   place O O2          (place O O2)
-;   turn O              (turn O HOST DEVICE STATE)      from (knob O HOST DEVICE STATE)
-;   press O             (press O HOST DEVICE POWER)     from (button O HOST DEVICE POWER)
-;   open O / close O    (open O HOST DEVICE STATE)      from (door O HOST DEVICE STATE)
+;   turn O              (turn O HOST DEVICE STATE)      from (host O HOST) (switches O DEVICE)
+;   press O             (press O HOST DEVICE POWER)          (switch-state O STATE|POWER)
+;   open O / close O    (open O HOST DEVICE STATE)           and (is-knob|is-button|is-door O)
 ;   wait                (wait)
 ;   pour O              (pour O O)                      pouring out: source = target
 ;   pour O O2           (pour O O2)
 ;   add/scoop/squeeze/insert O O2   same two arguments
 ;
-; A control is operated from its HOST: the robot must be near the host, or hold it (a
-; remote, a bag). Two-object actions (pour, add, scoop, squeeze, insert, place) need the
+; A control is operated from its HOST: the robot must be near the host (knobs, always),
+; or near or holding it (doors, buttons: a remote, a bag; tested in the effect conditions). Two-object actions (pour, add, scoop, squeeze, insert, place) need the
 ; second object held, as every recorded one had it. Conditions are checked in the state
 ; before the action; deletes are applied before adds.
 
@@ -48,9 +48,12 @@
     (turnable ?o - thing) (openable ?o - thing) (pressable ?o - thing)
     ; static wiring
     (keepable ?r - relword ?y - thing)
-    (knob ?k - thing ?h - thing ?d - device ?s - switchstate)
-    (button ?b - thing ?h - thing ?d - device ?g - switchstate)
-    (door ?x - thing ?h - thing ?d - device ?s - switchstate)
+    ; a knob, button or door X is operated from (host X H) and sets (state D S) for
+    ; (switches X D) and (switch-state X S); the wiring is split into binary facts
+    (is-knob ?x - thing) (is-button ?x - thing) (is-door ?x - thing)
+    (host ?x - thing ?h - thing)
+    (switches ?x - thing ?d - device)
+    (switch-state ?x - thing ?s - switchstate)
     (opening-stops ?x - thing ?s - switchstate)
     (power-button ?b - thing)
     (raises ?b - thing ?s - statename)
@@ -58,13 +61,16 @@
     (channel-up ?b - thing)
     (channel-down ?b - thing)
     (next-channel ?c1 - channel ?c2 - channel)
-    (fills-on ?d - device ?s - switchstate ?p - thing ?c - content)
-    (fills-held ?d - device ?s - switchstate ?c - content)
+    ; a tap device D runs content C onto basin P while (state D S)
+    (tap-of ?p - thing ?d - device) (tap-state ?d - device ?s - switchstate)
+    (tap-content ?d - device ?c - content)
+    ; a device that fills the held vessels with C when switched on (a water dispenser)
+    (dispenses ?d - device ?c - content)
     (can-hold ?o - thing ?c - content)
     (confers ?x - thing ?c - content)
     (ingredient ?x - thing)
     (isportion ?x - thing)
-    (portion ?x - thing ?s - stock ?c - content))
+    (portion-stock ?x - thing ?s - stock) (portion-content ?x - thing ?c - content))
 
   (:action moveto
     :parameters (?x - thing)
@@ -94,7 +100,8 @@
                  (when (= ?r onto) (on ?x ?y))
                  (when (= ?r into) (in ?x ?y))
                  (forall (?d - tap ?s - switchstate ?c - content)
-                   (when (and (= ?r onto) (fills-on ?d ?s ?y ?c) (state ?d ?s) (can-hold ?x ?c))
+                   (when (and (= ?r onto) (tap-of ?y ?d) (tap-state ?d ?s) (tap-content ?d ?c)
+                              (state ?d ?s) (can-hold ?x ?c))
                      (state ?x ?c)))))
 
   ; place a utensil (fork, spoon) into something held.
@@ -106,11 +113,12 @@
   ; Turning a knob toggles its switch; switching on fills what stands on the host.
   (:action turn
     :parameters (?k - thing ?h - thing ?d - device ?s - switchstate)
-    :precondition (and (knob ?k ?h ?d ?s) (near robot ?h))
+    :precondition (and (is-knob ?k) (host ?k ?h) (switches ?k ?d) (switch-state ?k ?s)
+                       (near robot ?h))
     :effect (and (when (not (state ?d ?s)) (state ?d ?s))
                  (when (state ?d ?s) (not (state ?d ?s)))
                  (forall (?o - thing ?c - content)
-                   (when (and (not (state ?d ?s)) (fills-on ?d ?s ?h ?c) (on ?o ?h)
+                   (when (and (not (state ?d ?s)) (tap-of ?h ?d) (tap-content ?d ?c) (on ?o ?h)
                               (can-hold ?o ?c))
                      (state ?o ?c)))))
 
@@ -119,7 +127,8 @@
   ; effect conditions, once for each way of reaching: out of reach, nothing happens.
   (:action open
     :parameters (?x - thing ?h - thing ?d - device ?s - switchstate)
-    :precondition (door ?x ?h ?d ?s)
+    :precondition (and (is-door ?x) (host ?x ?h) (switches ?x ?d) (switch-state ?x ?s)
+                       (not (state ?d ?s)))
     :effect (and (when (near robot ?h) (state ?d ?s))
                  (when (grasping robot ?h) (state ?d ?s))
                  (forall (?s2 - switchstate)
@@ -129,7 +138,8 @@
 
   (:action close
     :parameters (?x - thing ?h - thing ?d - device ?s - switchstate)
-    :precondition (door ?x ?h ?d ?s)
+    :precondition (and (is-door ?x) (host ?x ?h) (switches ?x ?d) (switch-state ?x ?s)
+                       (state ?d ?s))
     :effect (and (when (near robot ?h) (not (state ?d ?s)))
                  (when (grasping robot ?h) (not (state ?d ?s)))))
 
@@ -137,13 +147,13 @@
   ; fills what the robot holds); volume and channel buttons work while the power is on.
   (:action press
     :parameters (?b - thing ?h - thing ?d - device ?g - switchstate)
-    :precondition (button ?b ?h ?d ?g)
+    :precondition (and (is-button ?b) (host ?b ?h) (switches ?b ?d) (switch-state ?b ?g))
     :effect (and
                  (when (and (near robot ?h) (power-button ?b) (not (state ?d ?g))) (state ?d ?g))
                  (when (and (near robot ?h) (power-button ?b) (state ?d ?g)) (not (state ?d ?g)))
                  (forall (?o - thing ?c - content)
                    (when (and (near robot ?h) (power-button ?b) (not (state ?d ?g))
-                              (fills-held ?d ?g ?c) (grasping robot ?o) (can-hold ?o ?c))
+                              (dispenses ?d ?c) (grasping robot ?o) (can-hold ?o ?c))
                      (state ?o ?c)))
                  (forall (?s - statename)
                    (when (and (near robot ?h) (raises ?b ?s) (state ?d ?g)) (state ?d ?s)))
@@ -161,7 +171,7 @@
                  (when (and (grasping robot ?h) (power-button ?b) (state ?d ?g)) (not (state ?d ?g)))
                  (forall (?o - thing ?c - content)
                    (when (and (grasping robot ?h) (power-button ?b) (not (state ?d ?g))
-                              (fills-held ?d ?g ?c) (grasping robot ?o) (can-hold ?o ?c))
+                              (dispenses ?d ?c) (grasping robot ?o) (can-hold ?o ?c))
                      (state ?o ?c)))
                  (forall (?s - statename)
                    (when (and (grasping robot ?h) (raises ?b ?s) (state ?d ?g)) (state ?d ?s)))
@@ -203,11 +213,11 @@
                    (when (and (confers ?x ?c) (grasping robot ?x) (can-hold ?y ?c))
                      (state ?y ?c)))
                  (forall (?t - tool ?s - stock ?c - content)
-                   (when (and (portion ?x ?s ?c) (grasping robot ?t) (isscoopable ?t)
+                   (when (and (portion-stock ?x ?s) (portion-content ?x ?c) (grasping robot ?t) (isscoopable ?t)
                               (state ?t ?s) (can-hold ?y ?c))
                      (state ?y ?c)))
                  (forall (?t - tool ?s - stock ?c - content)
-                   (when (and (portion ?x ?s ?c) (grasping robot ?t) (isscoopable ?t) (state ?t ?s))
+                   (when (and (portion-stock ?x ?s) (portion-content ?x ?c) (grasping robot ?t) (isscoopable ?t) (state ?t ?s))
                      (not (state ?t ?s))))))
 
   ; scoop with a held tool X from Y: the tool takes Y's stock.

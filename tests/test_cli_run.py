@@ -266,11 +266,13 @@ def test_good_run_json_and_pddl(work: Path, demo_model: Path) -> None:
     assert "(:goal" in problem and "(:init" in problem
 
 
-def test_text_without_a_clause_exits_3(work: Path, demo_model: Path) -> None:
-    res = envlex("run", "--env", str(ENV_FILE), "--text", "hello there", "--model",
-                 str(demo_model), cwd=work)
-    assert res.returncode == 3, res.stderr
-    assert "no clause found" in res.stderr
+def test_text_without_a_clause_exits_3(demo_model: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from envlex.cli import main
+
+    code = main(["run", "--env", str(ENV_FILE), "--text", "hello there", "--model",
+                 str(demo_model)])
+    assert code == 3
+    assert "no clause found" in capsys.readouterr().err
 
 
 def test_verbose_logs_each_planner_call_with_cache_hits() -> None:

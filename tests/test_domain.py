@@ -65,7 +65,8 @@ def test_problem_text_is_deterministic_and_typed() -> None:
     shuffled = Environment.make(reversed(env.objects), sorted(env.atoms, reverse=True))
     assert a == problem_text(shuffled, list(reversed(goal)), name="t")
     assert "(not (on tv_1remote_1 loveseat_1))" in a and " - device" in a.split("(:init")[0]
-    assert "(button tv_1remote_1channelupbutton tv_1remote_1 tv_1 ison)" in a
+    assert "(host tv_1remote_1channelupbutton tv_1remote_1)" in a
+    assert "(switches tv_1remote_1channelupbutton tv_1)" in a
     with pytest.raises(ValueError):
         problem_text(env, [Literal(atom("On", "Teapot", "Loveseat_1"))])
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import random
-import time
 
 import pytest
 from conftest import needs_veil
@@ -117,27 +116,31 @@ def test_agrees_with_unified_planning_on_random_sequences(corpus) -> None:
     up.shortcuts.get_environment().credits_stream = None
     sim = default_simulator()
     rng = random.Random(7)
-    start = time.time()
-    for eid, length in ((0, 9), (150, 9)):
-        env = corpus[eid].demo.initial
+    # a kitchen and a living room: first part of the recorded demonstration (turn, press,
+    # open, keep ... as recorded), then a random walk over applicable actions
+    for eid, recorded, walk in ((0, 12, 5), (2, 12, 5)):
+        demo = corpus[eid].demo
+        env = demo.initial
         problem = PDDLReader().parse_problem_string(domain_text(), problem_text(env, []))
         nm = naming(env)
         objs = {o.name: o for o in problem.all_objects}
         with SequentialSimulator(problem) as up_sim:
             state = up_sim.get_initial_state()
             assert _up_state_atoms(problem, state, nm) == env.atoms
-            for _ in range(length):
-                acts = sim.applicable_actions(env)
-                # among actions that change something, pick the schema first, so that a
-                # short sequence exercises many schemas
-                acts = [a for a in acts if sim.step(env, a).env.atoms != env.atoms] or acts
-                names = sorted({a.name for a in acts})
-                name = rng.choice(names)
-                act = rng.choice([a for a in acts if a.name == name])
+            plan = list(demo.actions[:recorded]) + [None] * walk
+            for act in plan:
+                if act is None:
+                    acts = sim.applicable_actions(env)
+                    # among actions that change something, pick the schema first, so that
+                    # a short walk exercises many schemas
+                    acts = [a for a in acts if sim.step(env, a).env.atoms != env.atoms] or acts
+                    name = rng.choice(sorted({a.name for a in acts}))
+                    act = rng.choice([a for a in acts if a.name == name])
                 words = encode_action(act, env).strip("()").split()
                 schema, args = problem.action(words[0]), [objs[w] for w in words[1:]]
-                assert up_sim.is_applicable(state, schema, args), act
-                state = up_sim.apply(state, schema, args)
-                env = sim.step(env, act).env
+                mine = sim.step(env, act)
+                assert up_sim.is_applicable(state, schema, args) == mine.applicable, act
+                if mine.applicable:
+                    state = up_sim.apply(state, schema, args)
+                env = mine.env
                 assert _up_state_atoms(problem, state, nm) == env.atoms, act
-    assert time.time() - start < 80

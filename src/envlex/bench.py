@@ -204,6 +204,10 @@ def bench_planner(ctx: BenchContext) -> None:
                 lambda p, pl=planner: pl.solve(domain, p), ctx.progress(problems, f"{name} cached")
             )
             ctx.timings(f"{name} cold", [r.seconds for r in cold])
+            ctx.timings(
+                f"{name} cold, CPU of planner processes",
+                [r.cpu_seconds for r in cold if r.cpu_seconds is not None],
+            )
             ctx.timings(f"{name} cached", warm)
             ctx.note(f"{name} statuses", _count(r.status.value for r in cold))
             ctx.note(f"{name} cache", planner.stats())
@@ -356,7 +360,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 1 if failed else 0
 
 
-
 # ----------------------------------------------------------------------------- envlex run
 
 
@@ -375,7 +378,12 @@ def bench_run(ctx: BenchContext) -> None:
     """
     import os
     import random
+    import resource
     import subprocess
+
+    def _children_cpu() -> float:
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return r.ru_utime + r.ru_stime
 
     from envlex.cli.train_cmd import train_stored
     from envlex.model.store import save_model
@@ -384,23 +392,40 @@ def bench_run(ctx: BenchContext) -> None:
     corpus = load_corpus()
     ids = sorted(random.Random(ctx.seed).sample(list(corpus.test_ids), ctx.sample_size(5)))
     ctx.note("examples", ids)
-    stored, _ = train_stored(corpus, {"corpus": "veil500", "texts": len(corpus.train_ids)},
-                             ctx.config, quiet=ctx.quiet)
+    stored, _ = train_stored(
+        corpus, {"corpus": "veil500", "texts": len(corpus.train_ids)}, ctx.config, quiet=ctx.quiet
+    )
     walls: dict[str, list[float]] = {"cold": [], "warm": []}
+    cpus: dict[str, list[float]] = {}
     parts: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory(prefix="envlex-bench-run-") as tmp:
-        model = save_model(stored.model, stored.grounder, Path(tmp, "model.json"),
-                           stored.trained_on)
+        model = save_model(
+            stored.model, stored.grounder, Path(tmp, "model.json"), stored.trained_on
+        )
         for ex_id in ctx.progress(ids, "envlex run"):
             cfg = Path(tmp, f"cfg-{ex_id}.toml")
             cfg.write_text(f'[planner]\ncache_dir = "{Path(tmp, f"plans-{ex_id}")}"\n')
-            argv = [sys.executable, "-m", "envlex", "--config", str(cfg), "run", "--example",
-                    str(ex_id), "--model", str(model), "--json",
-                    "--parser", ctx.option("parser")]
+            argv = [
+                sys.executable,
+                "-m",
+                "envlex",
+                "--config",
+                str(cfg),
+                "run",
+                "--example",
+                str(ex_id),
+                "--model",
+                str(model),
+                "--json",
+                "--parser",
+                ctx.option("parser"),
+            ]
             for kind in ("cold", "warm"):
-                start = time.perf_counter()
+                start, cpu0 = time.perf_counter(), _children_cpu()
                 res = subprocess.run(argv, capture_output=True, text=True, env=dict(os.environ))
                 walls[kind].append(time.perf_counter() - start)
+                # CPU seconds too: on a shared machine they predict an idle machine's wall time.
+                cpus.setdefault(kind, []).append(_children_cpu() - cpu0)
                 if res.returncode not in (0, 3):
                     raise InputError(f"envlex run --example {ex_id} failed: {res.stderr[-300:]}")
                 if kind == "warm" and res.returncode == 0:
@@ -408,8 +433,11 @@ def bench_run(ctx: BenchContext) -> None:
                         parts.setdefault(k, []).append(float(v))
     ctx.timings("envlex run, cold plan cache", walls["cold"])
     ctx.timings("envlex run, warm plan cache", walls["warm"])
+    for kind, v in cpus.items():
+        ctx.timings(f"envlex run CPU (user+sys), {kind} plan cache", v)
     for k, v in sorted(parts.items()):
         ctx.timings(f"in-process {k} (warm)", v)
+
 
 if __name__ == "__main__":
     sys.exit(main())

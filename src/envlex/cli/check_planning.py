@@ -114,6 +114,7 @@ def check_planning(
 
     statuses: Counter[str] = Counter()
     seconds: list[float] = []
+    cpu: list[float] = []  # the planner processes' CPU time: robust to a busy machine
     solved = reached = trivial = hits = 0
     plan_lengths: list[int] = []
     for case in tqdm(
@@ -123,6 +124,8 @@ def check_planning(
         if not case.before.holds(case.goal):
             seconds.append(sol.result.seconds)
             hits += sol.result.cached
+            if sol.result.cpu_seconds is not None:
+                cpu.append(sol.result.cpu_seconds)
         else:
             trivial += 1
         statuses[sol.status.value] += 1
@@ -143,6 +146,8 @@ def check_planning(
         "cache_hits": hits,
         "median_s": _round(percentile(seconds, 50)),
         "p95_s": _round(percentile(seconds, 95)),
+        "median_cpu_s": _round(percentile(cpu, 50)),
+        "p95_cpu_s": _round(percentile(cpu, 95)),
         "mean_plan_length": round(sum(plan_lengths) / len(plan_lengths), 2)
         if plan_lengths
         else None,
@@ -204,6 +209,7 @@ def run(args: argparse.Namespace) -> int:
             f"planner {summary['planner']}: {summary['problems']} problems, "
             f"{summary['solved']} solved, {summary['goal_reached']} goal reached "
             f"({100 * summary['goal_reached_rate']:.1f}%), {summary['trivial']} already true; "
-            f"per call median {summary['median_s']} s, p95 {summary['p95_s']} s"
+            f"per call median {summary['median_s']} s, p95 {summary['p95_s']} s "
+            f"(planner CPU median {summary['median_cpu_s']} s, p95 {summary['p95_cpu_s']} s)"
         )
     return 0

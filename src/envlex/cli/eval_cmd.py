@@ -44,9 +44,9 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--jobs",
         type=int,
-        default=1,
+        default=None,
         metavar="N",
-        help="worker processes; results are identical to --jobs 1 (default: 1)",
+        help="worker processes; results are identical to --jobs 1 (default: 2, or 1 on one CPU)",
     )
     p.add_argument(
         "--corpus",
@@ -80,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
     from envlex.config import load_config
     from envlex.world.veil import find_corpus, load_corpus, missing_corpus_message
 
+    if getattr(args, "jobs", None) is None:
+        args.jobs = min(2, _cpus())
     if args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {args.jobs}")
     if args.limit is not None and args.limit < 1:

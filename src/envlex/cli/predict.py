@@ -14,6 +14,7 @@ import json
 import math
 import sys
 import time
+from collections import Counter
 from dataclasses import asdict
 from typing import Any
 
@@ -202,6 +203,7 @@ def _run_all(
         items = tqdm(ids, desc=f"predict {args.variant}", file=sys.stderr)
     train_verbs = _train_verbs(corpus)
     per_text, nv, seconds, calls = [], [], [], []
+    sources: Counter[str] = Counter()
     start = time.perf_counter()
     for eid in items:
         ex = corpus[eid]
@@ -209,6 +211,7 @@ def _run_all(
         pred = system.predict(_text_input(ex))
         seconds.append(time.perf_counter() - t0)
         calls.extend(t.planner_calls for t in pred.trace)
+        sources.update(t.source or "none" for t in pred.trace)
         per_text.append({"example": eid, **_scores(ex, pred, simulator)})
         nv.extend(_new_verb_rows(ex, pred, train_verbs))
         if not args.quiet and items is ids:  # no progress bar (not a terminal): one line a text
@@ -235,6 +238,7 @@ def _run_all(
         "seconds_p95": round(seconds[min(n - 1, int(0.95 * n))], 2) if n else 0.0,
         "planner_calls_per_clause": round(sum(calls) / len(calls), 2) if calls else 0.0,
         "lexicon_entries_end": len(system.lexicon),
+        "clause_sources": dict(sorted(sources.items())),
         "seconds_total": round(time.perf_counter() - start, 1),
         **info,
     }

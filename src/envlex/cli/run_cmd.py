@@ -639,7 +639,7 @@ def run(args: argparse.Namespace) -> int:
         origin_lookup=origin_lookup_for(stored.trained_on, args.corpus),
         emit_dir=Path(args.emit_pddl) if args.emit_pddl else None,
         timings=timings,
-        planner_stats=getattr(planner, "stats", None),
+        planner_stats=lambda: _planner_stats(planner),
     )
     rep.timings["total_s"] = time.perf_counter() - t0
     emit(rep, args, sys.stdout)
@@ -649,6 +649,16 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return rep.exit_status
+
+
+def _planner_stats(planner: Any) -> dict[str, Any]:
+    """The planner's call/hit counters and the in-process plan memo's."""
+    from envlex.planning.solve import memo_stats
+
+    stats = getattr(planner, "stats", None)
+    out = dict(stats()) if callable(stats) else {}
+    out["memo"] = memo_stats()
+    return out
 
 
 def _obtain_model(

@@ -168,10 +168,11 @@ def _numeric(d: Mapping[str, Any] | None) -> dict[str, float]:
     }
 
 
+_COUNTERS = ("calls", "hits", "misses", "memo_hits", "memo_misses")
+
+
 def _delta(before: Mapping[str, float], after: Mapping[str, float]) -> dict[str, float]:
-    return {
-        k: after[k] - before.get(k, 0) for k in sorted(after) if k in ("calls", "hits", "misses")
-    }
+    return {k: after[k] - before.get(k, 0) for k in sorted(after) if k in _COUNTERS}
 
 
 #: What a worker process needs, set by the parent before forking (inherited, not pickled).
@@ -494,7 +495,9 @@ def table_markdown(results: Sequence[SystemResult], info: Mapping[str, Any]) -> 
                 f"{report['test_clauses_with_change']} (paper: 17%)."
             )
         nv = report.get("new_verbs")
-        if nv:
+        if nv and not nv["clauses"]:
+            lines.append("- No test clause (with a change) has a verb unseen in training.")
+        elif nv:
             lines.append(
                 f"- Test clauses with a verb unseen in training: {nv['clauses']}; the full model's "
                 f"postcondition equals the demonstrated one for {100 * nv['exact']:.1f}%, "
@@ -523,6 +526,7 @@ def example_records(results: Sequence[SystemResult]) -> Iterable[dict[str, Any]]
                         "explored": c.explored,
                         "planner_calls": c.planner_calls,
                         "plan": list(c.plan),
+                        "extra": c.extra,
                     }
                     for c in t.prediction.trace
                 ],
@@ -573,7 +577,7 @@ class ResultWriter:
         self._write(
             "examples.jsonl",
             "".join(
-                json.dumps(rec, sort_keys=True, ensure_ascii=False) + "\n"
+                json.dumps(rec, sort_keys=True, ensure_ascii=False, default=_jsonable) + "\n"
                 for rec in example_records(results)
             ),
         )
@@ -581,6 +585,15 @@ class ResultWriter:
             "run.json",
             json.dumps(run_record(results, info), indent=2, sort_keys=True, default=str) + "\n",
         )
+
+
+def _jsonable(x: Any) -> Any:
+    # numpy scalars and arrays, sets and other values a trace's ``extra`` may hold.
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    if isinstance(x, set | frozenset):
+        return sorted(str(v) for v in x)
+    return str(x)
 
 
 def run_record(results: Sequence[SystemResult], info: Mapping[str, Any]) -> dict[str, Any]:
@@ -610,6 +623,7 @@ def run_record(results: Sequence[SystemResult], info: Mapping[str, Any]) -> dict
         planner_calls=totals.get("calls", 0),
         cache_hits=totals.get("hits", 0),
         cache_misses=totals.get("misses", 0),
+        plan_memo_hits=totals.get("memo_hits", 0),
     )
     return rec
 
@@ -713,8 +727,14 @@ class CorpusSetup:
         return make_planner(self.planner_name, self.config)
 
     def planner_stats(self) -> Mapping[str, Any]:
+        """Planner calls, disk-cache hits and misses, and the in-process plan memo's counts."""
+        from envlex.planning.solve import memo_stats
+
         fn = getattr(self.planner, "stats", None)
-        return fn() if callable(fn) else {}
+        out = dict(fn()) if callable(fn) else {}
+        memo = memo_stats()
+        out.update(memo_hits=memo.get("hits", 0), memo_misses=memo.get("misses", 0))
+        return out
 
     @cached_property
     def _model_and_grounder(self) -> tuple[Any, Any]:

@@ -304,7 +304,10 @@ def _naming(objs: tuple, mentioned: tuple[str, ...], env_states: tuple[str, ...]
         objects[n], object_of[p] = p, n
     wiring = _wiring(tuple(n for n in names if n in affs), affs)
     wired_states = {
-        a for f in wiring for a in f[1:] if a not in affs and a not in mentioned and a not in _RELATION_WORDS
+        a
+        for f in wiring
+        for a in f[1:]
+        if a not in affs and a not in mentioned and a not in _RELATION_WORDS
     }
     vocab = set(CONTENTS) | set(STOCKS) | set(SWITCH_STATES) | set(OTHER_STATES) | set(env_states)
     vocab |= wired_states
@@ -342,7 +345,7 @@ def _naming(objs: tuple, mentioned: tuple[str, ...], env_states: tuple[str, ...]
             promote(objects[n], "tool")
     for f in wiring:
         t = (f[0], *(conv(x) for x in f[1:]))
-        statics.add(t)
+        statics.update(_split_fact(t))
         if f[0] in ("knob", "button", "door"):
             wired.setdefault((f[0], f[1]), t[2:])
             promote(t[3], "device")
@@ -351,6 +354,22 @@ def _naming(objs: tuple, mentioned: tuple[str, ...], env_states: tuple[str, ...]
         elif f[0] == "fills-held":
             promote(t[1], "device")
     return Naming(objects, states, object_of, state_of, frozenset(statics), types, wired)
+
+
+def _split_fact(t: tuple[str, ...]) -> list[tuple[str, ...]]:
+    """The domain's binary facts for one wiring tuple (small signatures keep grounding cheap)."""
+    pred = t[0]
+    if pred in ("knob", "button", "door"):
+        x, h, d, st = t[1:]
+        return [(f"is-{pred}", x), ("host", x, h), ("switches", x, d), ("switch-state", x, st)]
+    if pred == "fills-on":
+        d, st, p, c = t[1:]
+        return [("tap-of", p, d), ("tap-state", d, st), ("tap-content", d, c)]
+    if pred == "fills-held":
+        return [("dispenses", t[1], t[3])]
+    if pred == "portion":
+        return [("portion-stock", t[1], t[2]), ("portion-content", t[1], t[3])]
+    return [t]
 
 
 def static_facts(env: Environment) -> frozenset[Atom]:

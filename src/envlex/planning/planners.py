@@ -24,6 +24,7 @@ import importlib.util
 import json
 import os
 import re
+import resource
 import shutil
 import signal
 import subprocess
@@ -62,6 +63,8 @@ class PlanResult:
     seconds: float
     message: str = ""
     cached: bool = False
+    #: CPU seconds of the planner processes (user + system), when a process ran.
+    cpu_seconds: float | None = None
 
     @property
     def solved(self) -> bool:
@@ -174,6 +177,12 @@ def _run(argv: Sequence[str], cwd: str, timeout: float | None) -> _Run:
     )
 
 
+def children_cpu_seconds() -> float:
+    """CPU seconds used so far by this process' finished child processes (and theirs)."""
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
 def _end_session(proc: subprocess.Popen) -> None:
     # The planner drivers start helper processes (translator, search): signal the whole
     # session we created for this one planner process, identified by its id.
@@ -275,7 +284,7 @@ class UPPlanner:
         from unified_planning.engines import PDDLPlanner
 
         limit = self.timeout if timeout is None else float(timeout)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), children_cpu_seconds()
         try:
             if self.mode == "direct" and isinstance(self._engine, PDDLPlanner):
                 status, steps, msg = self._solve_direct(domain, problem, limit)
@@ -287,7 +296,14 @@ class UPPlanner:
             msg = f"no plan within {limit:g} s"
         if msg:
             msg = f"{self.name}: {msg}"
-        return PlanResult(status, steps, self.name, time.perf_counter() - start, msg)
+        return PlanResult(
+            status,
+            steps,
+            self.name,
+            time.perf_counter() - start,
+            msg,
+            cpu_seconds=children_cpu_seconds() - cpu,
+        )
 
     def _solve_direct(
         self, domain: str, problem: str, limit: float
@@ -396,6 +412,11 @@ class CommandPlanner:
 
     def solve(self, domain: str, problem: str, timeout: float | None = None) -> PlanResult:
         """Run the configured planner on ``domain`` and ``problem`` (PDDL text)."""
+        cpu = children_cpu_seconds()
+        result = self._solve(domain, problem, timeout)
+        return replace(result, cpu_seconds=children_cpu_seconds() - cpu)
+
+    def _solve(self, domain: str, problem: str, timeout: float | None) -> PlanResult:
         limit = self.timeout if timeout is None else float(timeout)
         start = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="envlex-plan-") as tmp:

@@ -32,7 +32,8 @@ class Solution:
 
     ``status`` is the planner's (``ERROR`` also when its plan cannot be decoded);
     ``verified`` is ``None`` without a simulator, else whether every action was applicable
-    and the goal holds in ``final``, the simulated end environment.
+    and the goal holds in ``final``, the simulated end environment. ``problem`` is the PDDL
+    problem text given to the planner (empty when the goal already held and none was asked).
     """
 
     status: PlanStatus

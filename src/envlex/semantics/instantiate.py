@@ -18,8 +18,8 @@ enumeration:
   widened (``top_k`` doubled, the limit quadrupled) up to three times.
 
 The default ``exact_limit`` is 500, not larger: with the model's features each scored form
-costs about a millisecond, and on tuning clauses 5000 took ten times longer than 300 while
-choosing the same best form for 14 of 15 clauses (see ``docs/semantics.md``).
+costs about a millisecond, and on the 88 tuning clauses with a known verb 5000 took 4.5 times
+longer than 500 and chose the same best form for every clause (see ``docs/semantics.md``).
 
 Mappings must be injective, give a :func:`physically_plausible` postcondition, and must not
 be a no-op (a postcondition already true in the environment). How often the approximation

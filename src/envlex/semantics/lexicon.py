@@ -19,7 +19,7 @@ Decisions (see ``docs/semantics.md``):
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -136,7 +136,8 @@ class Lexicon:
     def __contains__(self, entry: object) -> bool:
         return isinstance(entry, LexicalEntry) and self._normal(entry) in self._counts
 
-    def __iter__(self):  # type: ignore[no-untyped-def]
+    def __iter__(self) -> Iterator[LexicalEntry]:
+        """Every entry, verbs in alphabetical order, each verb's entries as :meth:`entries`."""
         for verb in sorted(self._by_verb):
             yield from self.entries(verb)
 

@@ -56,7 +56,7 @@ class RunResult:
 class _Grounded:
     """A grounded action: precondition conjuncts (text, residual); effects compiled lazily."""
 
-    pre: tuple[tuple[str, Cond], ...]
+    pre: tuple[tuple[Any, Cond], ...]  # (formula or message, residual condition)
     binding: dict[str, str]
     effects: tuple[tuple[Cond, bool, Fact], ...] | None = None
 
@@ -104,6 +104,11 @@ class Simulator:
         self.schemas = {str(a.name): a for a in self.domain.actions}
         self._parents = {str(k): (str(v) if v else None) for k, v in self.domain.types.items()}
         self.fluents = frozenset(self._effect_predicates())
+        self._pre = {
+            n: [(c, self._tr_cond(c)) for c in self._conjuncts(a.precondition)]
+            for n, a in self.schemas.items()
+        }
+        self._eff = {n: self._tr_eff(a.effect) for n, a in self.schemas.items()}
         self._cache: dict[tuple[int, str, tuple[str, ...]], _Grounded] = {}
         self._ctx: dict[int, tuple[Naming, frozenset[Fact], dict[str, tuple[str, ...]]]] = {}
 
@@ -123,6 +128,12 @@ class Simulator:
 
         for a in self.domain.actions:
             yield from walk(a.effect)
+
+    @staticmethod
+    def _conjuncts(f: Any) -> list[Any]:
+        if f is None:
+            return []
+        return list(f.operands) if isinstance(f, And) else [f]
 
     def _is_subtype(self, t: str, of: str) -> bool:
         while t is not None:
@@ -148,41 +159,123 @@ class Simulator:
             self._ctx[id(nm)] = ctx
         return ctx
 
-    @staticmethod
-    def _term(t: Any, b: Mapping[str, str]) -> str:
-        return b[str(t.name)] if isinstance(t, Variable) else str(t.name)
+    # The pddl package's formulas are translated once into plain tuples:
+    #   conditions ("P", pred, terms, static) ("=", t1, t2) ("not", c) ("and", cs) ("or", cs)
+    #              ("all"|"any", vars, c);  effects ("lit", positive, pred, terms)
+    #   ("when", c, e) ("forall", vars, e, plan) ("and", es);  terms "?x" or a constant;
+    # vars ((name, type), ...). A forall's plan lists, per quantified variable, the static
+    # conjuncts of its condition that become decidable once that variable is bound, so the
+    # expansion is a pruned backtracking search rather than a full product.
 
-    def _cond(self, f: Any, b: Mapping[str, str], ctx: tuple) -> Cond:
-        statics, domains = ctx[1], ctx[2]
-        if isinstance(f, Predicate):
-            fact = (str(f.name), *(self._term(t, b) for t in f.terms))
-            if fact[0] not in self.fluents:
-                return fact in statics
-            return ("lit", fact, True)
-        if isinstance(f, EqualTo):
-            return self._term(f.left, b) == self._term(f.right, b)
-        if isinstance(f, Not):
-            inner = self._cond(f.argument, b, ctx)
-            if inner is True or inner is False:
-                return not inner
-            if inner[0] == "lit":
-                return ("lit", inner[1], not inner[2])
-            return self._negate(inner)
-        if isinstance(f, And):
-            return _and([self._cond(o, b, ctx) for o in f.operands])
-        if isinstance(f, Or):
-            return _or([self._cond(o, b, ctx) for o in f.operands])
-        if isinstance(f, Imply):
-            a, c = f.operands[0], f.operands[1]
-            return _or([self._cond(Not(a), b, ctx), self._cond(c, b, ctx)])
-        if isinstance(f, ForallCondition | ExistsCondition):
-            parts = [
-                self._cond(f.condition, nb, ctx) for nb in self._bindings(f.variables, b, domains)
-            ]
-            return _and(parts) if isinstance(f, ForallCondition) else _or(parts)
+    def _tr_term(self, t: Any) -> str:
+        return "?" + str(t.name) if isinstance(t, Variable) else str(t.name)
+
+    @staticmethod
+    def _tr_vars(variables: Iterable[Variable]) -> tuple[tuple[str, str], ...]:
+        vs = sorted(variables, key=lambda v: str(v.name))
+        return tuple(
+            ("?" + str(v.name), str(next(iter(v.type_tags))) if v.type_tags else "object")
+            for v in vs
+        )
+
+    def _tr_cond(self, f: Any) -> tuple:
         if f is None:
-            return True
+            return ("and", ())
+        if isinstance(f, Predicate):
+            name = str(f.name)
+            terms = tuple(self._tr_term(t) for t in f.terms)
+            return ("P", name, terms, name not in self.fluents)
+        if isinstance(f, EqualTo):
+            return ("=", self._tr_term(f.left), self._tr_term(f.right))
+        if isinstance(f, Not):
+            return ("not", self._tr_cond(f.argument))
+        if isinstance(f, And):
+            return ("and", tuple(self._tr_cond(o) for o in f.operands))
+        if isinstance(f, Or):
+            return ("or", tuple(self._tr_cond(o) for o in f.operands))
+        if isinstance(f, Imply):
+            return ("or", (("not", self._tr_cond(f.operands[0])), self._tr_cond(f.operands[1])))
+        if isinstance(f, ForallCondition | ExistsCondition):
+            kind = "all" if isinstance(f, ForallCondition) else "any"
+            return (kind, self._tr_vars(f.variables), self._tr_cond(f.condition))
         raise ValueError(f"unsupported condition {f!r}")
+
+    def _tr_eff(self, e: Any) -> tuple:
+        if e is None:
+            return ("and", ())
+        if isinstance(e, Predicate):
+            return ("lit", True, str(e.name), tuple(self._tr_term(t) for t in e.terms))
+        if isinstance(e, Not):
+            p = e.argument
+            return ("lit", False, str(p.name), tuple(self._tr_term(t) for t in p.terms))
+        if isinstance(e, When):
+            return ("when", self._tr_cond(e.condition), self._tr_eff(e.effect))
+        if isinstance(e, Forall):
+            vs = self._tr_vars(e.variables)
+            return ("forall", vs, self._tr_eff(e.effect), self._plan(vs, self._tr_eff(e.effect)))
+        if isinstance(e, And):
+            return ("and", tuple(self._tr_eff(o) for o in e.operands))
+        raise ValueError(f"unsupported effect {e!r}")
+
+    @staticmethod
+    def _free(c: tuple) -> set[str]:
+        if c[0] == "P":
+            return {t for t in c[2] if t.startswith("?")}
+        if c[0] == "=":
+            return {t for t in c[1:] if t.startswith("?")}
+        if c[0] == "not":
+            return Simulator._free(c[1])
+        if c[0] in ("and", "or"):
+            return set().union(*(Simulator._free(x) for x in c[1]))
+        return Simulator._free(c[2]) - {v for v, _ in c[1]}
+
+    @staticmethod
+    def _static(c: tuple) -> bool:
+        if c[0] == "P":
+            return c[3]
+        if c[0] == "=":
+            return True
+        if c[0] == "not":
+            return Simulator._static(c[1])
+        return False
+
+    def _plan(self, vs: tuple[tuple[str, str], ...], body: tuple) -> tuple[tuple[tuple, ...], ...]:
+        """Static conjuncts of a forall-when decidable after binding ``vs[:i+1]``, per ``i``."""
+        plan: list[list[tuple]] = [[] for _ in vs]
+        if body[0] != "when":
+            return tuple(tuple(p) for p in plan)
+        cond = body[1]
+        conj = cond[1] if cond[0] == "and" else (cond,)
+        names = [v for v, _ in vs]
+        for c in conj:
+            free = self._free(c) & set(names)
+            if free and self._static(c):
+                plan[max(names.index(v) for v in free)].append(c)
+        return tuple(tuple(p) for p in plan)
+
+    def _gcond(self, c: tuple, b: Mapping[str, str], ctx: tuple) -> Cond:
+        kind = c[0]
+        if kind == "P":
+            fact = (c[1], *(b[t] if t[0] == "?" else t for t in c[2]))
+            return (fact in ctx[1]) if c[3] else ("lit", fact, True)
+        if kind == "=":
+            x, y = c[1], c[2]
+            return (b[x] if x[0] == "?" else x) == (b[y] if y[0] == "?" else y)
+        if kind == "not":
+            inner = self._gcond(c[1], b, ctx)
+            return self._negate(inner)
+        if kind == "and":
+            out = []
+            for x in c[1]:
+                g = self._gcond(x, b, ctx)
+                if g is False:
+                    return False
+                out.append(g)
+            return _and(out)
+        if kind == "or":
+            return _or([self._gcond(x, b, ctx) for x in c[1]])
+        parts = [self._gcond(c[2], nb, ctx) for nb in self._bindings(c[1], b, ctx[2])]
+        return _and(parts) if kind == "all" else _or(parts)
 
     def _negate(self, c: Cond) -> Cond:
         if c is True or c is False:
@@ -192,41 +285,45 @@ class Simulator:
         parts = [self._negate(p) for p in c[1]]
         return _or(parts) if c[0] == "and" else _and(parts)
 
+    @staticmethod
     def _bindings(
-        self,
-        variables: Iterable[Variable],
+        vs: tuple[tuple[str, str], ...],
         b: Mapping[str, str],
         domains: Mapping[str, tuple[str, ...]],
     ) -> Iterator[dict[str, str]]:
-        vs = sorted(variables, key=lambda v: str(v.name))
-        doms = [
-            domains[str(next(iter(v.type_tags)))] if v.type_tags else domains["object"] for v in vs
-        ]
-        for combo in itertools.product(*doms):
+        for combo in itertools.product(*(domains[t] for _, t in vs)):
             nb = dict(b)
-            nb.update((str(v.name), o) for v, o in zip(vs, combo, strict=True))
+            nb.update((v, o) for (v, _), o in zip(vs, combo, strict=True))
             yield nb
 
-    def _effects(self, e: Any, b: Mapping[str, str], cond: Cond, ctx: tuple, out: list) -> None:
+    def _expand(
+        self, e: tuple, b: dict[str, str], i: int, cond: Cond, ctx: tuple, out: list
+    ) -> None:
+        """Bind the forall variables of ``e`` from index ``i``, pruning on static conjuncts."""
+        vs, body, plan = e[1], e[2], e[3]
+        if i == len(vs):
+            self._geff(body, b, cond, ctx, out)
+            return
+        var, typ = vs[i]
+        for obj in ctx[2][typ]:
+            b[var] = obj
+            if all(self._gcond(c, b, ctx) is True for c in plan[i]):
+                self._expand(e, b, i + 1, cond, ctx, out)
+        b.pop(var, None)
+
+    def _geff(self, e: tuple, b: Mapping[str, str], cond: Cond, ctx: tuple, out: list) -> None:
         if cond is False:
             return
-        if isinstance(e, Predicate):
-            out.append((cond, True, (str(e.name), *(self._term(t, b) for t in e.terms))))
-        elif isinstance(e, Not):
-            p = e.argument
-            out.append((cond, False, (str(p.name), *(self._term(t, b) for t in p.terms))))
-        elif isinstance(e, When):
-            self._effects(e.effect, b, _and([cond, self._cond(e.condition, b, ctx)]), ctx, out)
-        elif isinstance(e, Forall):
-            for nb in self._bindings(e.variables, b, ctx[2]):
-                self._effects(e.effect, nb, cond, ctx, out)
-        elif isinstance(e, And):
-            for o in e.operands:
-                self._effects(o, b, cond, ctx, out)
-        elif e is None:
-            return
+        kind = e[0]
+        if kind == "lit":
+            out.append((cond, e[1], (e[2], *(b[t] if t[0] == "?" else t for t in e[3]))))
+        elif kind == "when":
+            self._geff(e[2], b, _and([cond, self._gcond(e[1], b, ctx)]), ctx, out)
+        elif kind == "forall":
+            self._expand(e, dict(b), 0, cond, ctx, out)
         else:
-            raise ValueError(f"unsupported effect {e!r}")
+            for x in e[1]:
+                self._geff(x, b, cond, ctx, out)
 
     def _ground(self, nm: Naming, schema: str, args: tuple[str, ...]) -> _Grounded:
         key = (id(nm), schema, args)
@@ -238,18 +335,14 @@ class Simulator:
         params = list(act.parameters)
         if len(params) != len(args):
             raise ValueError(f"{schema} takes {len(params)} PDDL arguments, got {len(args)}")
-        b = {str(p.name): a for p, a in zip(params, args, strict=True)}
-        pre: list[tuple[str, Cond]] = []
+        b = {"?" + str(p.name): a for p, a in zip(params, args, strict=True)}
+        pre: list[tuple[Any, Cond]] = []
         for p, a in zip(params, args, strict=True):
             tag = str(next(iter(p.type_tags))) if p.type_tags else "object"
             if a not in ctx[2][tag]:
                 pre.append((f"{a} is a {tag}", False))
-        conj = (
-            _operands(act.precondition) if isinstance(act.precondition, And) else [act.precondition]
-        )
-        for c in conj:
-            if c is not None:
-                pre.append((_ground_text(c, b), self._cond(c, b, ctx)))
+        for formula, c in self._pre[schema]:
+            pre.append((formula, self._gcond(c, b, ctx)))
         g = _Grounded(tuple(pre), b)
         if len(self._cache) > 200_000:  # bound memory over very long runs
             self._cache.clear()
@@ -261,7 +354,7 @@ class Simulator:
     ) -> tuple[tuple[Cond, bool, Fact], ...]:
         if g.effects is None:
             out: list = []
-            self._effects(self.schemas[schema].effect, g.binding, True, self._context(nm), out)
+            self._geff(self._eff[schema], g.binding, True, self._context(nm), out)
             g.effects = tuple(out)
         return g.effects
 
@@ -283,8 +376,9 @@ class Simulator:
         if g is None:
             return StepResult(env, False, why)
         state = {nm.atom(a) for a in env.atoms}
-        for text, c in g.pre:
+        for formula, c in g.pre:
             if not _holds(c, state):
+                text = formula if isinstance(formula, str) else _ground_text(formula, g.binding)
                 return StepResult(env, False, f"{action}: precondition {text} does not hold")
         adds, dels = set(), set()
         for c, positive, fact in self._effects_of(nm, schema, g):
@@ -351,7 +445,7 @@ class Simulator:
 
 def _ground_text(f: Any, b: Mapping[str, str]) -> str:
     text = " ".join(str(f).split())
-    return re.sub(r"\?[\w-]+", lambda m: b.get(m.group(0)[1:], m.group(0)), text)
+    return re.sub(r"\?[\w-]+", lambda m: b.get(m.group(0), m.group(0)), text)
 
 
 @lru_cache(maxsize=1)
