@@ -57,23 +57,35 @@ class FakeSystem:
 
 
 def _env() -> Environment:
-    objs = [ObjectInfo("Robot"), ObjectInfo("Mug_1", frozenset({"IsGraspable"})),
-            ObjectInfo("Table_1", frozenset({"IsPlaceableOn"}))]
+    objs = [
+        ObjectInfo("Robot"),
+        ObjectInfo("Mug_1", frozenset({"IsGraspable"})),
+        ObjectInfo("Table_1", frozenset({"IsPlaceableOn"})),
+    ]
     return Environment.make(objs, [atom("On", "Mug_1", "Table_1")])
 
 
 def _clauses() -> list[Clause]:
     d = Description.from_text
-    return [Clause("take", (d("mug"), d("table")), (Relation(0, 1, "from"),), "take the mug"),
-            Clause("wiggle", (d("it"),), (), "wiggle it")]
+    return [
+        Clause("take", (d("mug"), d("table")), (Relation(0, 1, "from"),), "take the mug"),
+        Clause("wiggle", (d("it"),), (), "wiggle it"),
+    ]
 
 
 def test_execute_reports_clauses_origin_plan_and_change(tmp_path: Path) -> None:
     from envlex.cli.run_cmd import execute, format_report, report_json
 
     traces = [
-        ClauseTrace("take(mug, table)", "(Grasping Robot Mug_1)", "lexicon", "take train 7#2",
-                    explored=12, planner_calls=1, plan=("moveto Mug_1", "grasp Mug_1")),
+        ClauseTrace(
+            "take(mug, table)",
+            "(Grasping Robot Mug_1)",
+            "lexicon",
+            "take train 7#2",
+            explored=12,
+            planner_calls=1,
+            plan=("moveto Mug_1", "grasp Mug_1"),
+        ),
         ClauseTrace("wiggle(it)", explored=5, planner_calls=3),
     ]
     problems = []
@@ -83,9 +95,15 @@ def test_execute_reports_clauses_origin_plan_and_change(tmp_path: Path) -> None:
         return f"(define (problem {name}))\n"
 
     rep = execute(
-        "take the mug from the table and wiggle it", _env(), _clauses(), FakeSystem(traces),
-        FakeSimulator(), env_source="test", origin_lookup=lambda k, e, c: "take the mug",
-        emit_dir=tmp_path / "pddl", domain_text=lambda: "(define (domain d))\n",
+        "take the mug from the table and wiggle it",
+        _env(),
+        _clauses(),
+        FakeSystem(traces),
+        FakeSimulator(),
+        env_source="test",
+        origin_lookup=lambda k, e, c: "take the mug",
+        emit_dir=tmp_path / "pddl",
+        domain_text=lambda: "(define (domain d))\n",
         problem_text=problem_text,
     )
     assert rep.grounded == 1 and rep.exit_status == 0
@@ -95,8 +113,9 @@ def test_execute_reports_clauses_origin_plan_and_change(tmp_path: Path) -> None:
     assert doc["clauses"][0]["verb"] == "take"
     assert doc["clauses"][0]["relations"] == [{"left": "mug", "word": "from", "right": "table"}]
     assert doc["clauses"][1]["descriptions"][0]["anaphor"] is True
-    assert doc["clauses"][0]["origin_text"].startswith("lexicon entry of verb 'take' learned from "
-                                                       "training example 7, clause 3")
+    assert doc["clauses"][0]["origin_text"].startswith(
+        "lexicon entry of verb 'take' learned from training example 7, clause 3"
+    )
     assert doc["clauses"][1]["grounded"] is False and doc["clauses"][1]["plan"] == []
     assert "infer_s" in doc["timings"] and "emit_pddl_s" in doc["timings"]
     # Only the grounded clause has a problem file, compiled in the clause's start environment.
@@ -105,17 +124,28 @@ def test_execute_reports_clauses_origin_plan_and_change(tmp_path: Path) -> None:
     assert problems[0][0] == _env() and problems[0][1] == ["(Grasping Robot Mug_1)"]
     assert (tmp_path / "pddl" / "clause-01.plan").read_text() == "(moveto mug_1)\n(grasp mug_1)\n"
     text = format_report(rep)
-    for needle in ("clause 1: take(mug, table)", "postcondition: (Grasping Robot Mug_1)",
-                   '"take the mug"', "plan (2 actions): moveto Mug_1; grasp Mug_1",
-                   "+ (Near Robot Mug_1)", "none satisfiable", "1 of 2 clause(s) grounded"):
+    for needle in (
+        "clause 1: take(mug, table)",
+        "postcondition: (Grasping Robot Mug_1)",
+        '"take the mug"',
+        "plan (2 actions): moveto Mug_1; grasp Mug_1",
+        "+ (Near Robot Mug_1)",
+        "none satisfiable",
+        "1 of 2 clause(s) grounded",
+    ):
         assert needle in text, needle
 
 
 def test_execute_none_grounded_is_exit_3() -> None:
     from envlex.cli.run_cmd import execute
 
-    rep = execute("wiggle it", _env(), _clauses()[1:], FakeSystem([ClauseTrace("wiggle(it)")]),
-                  FakeSimulator())
+    rep = execute(
+        "wiggle it",
+        _env(),
+        _clauses()[1:],
+        FakeSystem([ClauseTrace("wiggle(it)")]),
+        FakeSimulator(),
+    )
     assert rep.grounded == 0 and rep.exit_status == 3
     assert rep.added == [] and rep.removed == []
 
@@ -130,12 +160,19 @@ def test_search_origin_is_named() -> None:
 # --------------------------------------------------------------------------- subprocess
 
 
-def envlex(*args: str, cwd: Path, env: dict[str, str] | None = None, timeout: float = 300
-           ) -> subprocess.CompletedProcess[str]:
+def envlex(
+    *args: str, cwd: Path, env: dict[str, str] | None = None, timeout: float = 300
+) -> subprocess.CompletedProcess[str]:
     """Run ``python -m envlex ARGS`` and capture its output."""
     full = {**os.environ, **(env or {})}
-    return subprocess.run([sys.executable, "-m", "envlex", *args], cwd=cwd, env=full,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "envlex", *args],
+        cwd=cwd,
+        env=full,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture(scope="session")
@@ -166,13 +203,22 @@ def _bad_env(work: Path, name: str, mutate) -> Path:  # type: ignore[no-untyped-
 
 
 BAD_ENVS = [
-    ("affordance", lambda d: d["objects"][0]["affordances"].append("IsFlyable"),
-     "unknown affordance 'IsFlyable'"),
-    ("unknown-object", lambda d: d["relations"].append(["On", "Teapot_9", "Counter_1"]),
-     "'Teapot_9', which is not in 'objects'"),
+    (
+        "affordance",
+        lambda d: d["objects"][0]["affordances"].append("IsFlyable"),
+        "unknown affordance 'IsFlyable'",
+    ),
+    (
+        "unknown-object",
+        lambda d: d["relations"].append(["On", "Teapot_9", "Counter_1"]),
+        "'Teapot_9', which is not in 'objects'",
+    ),
     ("duplicate", lambda d: d["objects"].append({"name": "Kettle"}), "duplicate name 'Kettle'"),
-    ("predicate", lambda d: d["relations"].append(["Under", "Kettle", "Counter_1"]),
-     "unknown predicate 'Under'"),
+    (
+        "predicate",
+        lambda d: d["relations"].append(["Under", "Kettle", "Counter_1"]),
+        "unknown predicate 'Under'",
+    ),
     ("arity", lambda d: d["relations"].append(["Near", "Kettle"]), "Near takes 2 arguments, got 1"),
 ]
 
@@ -211,26 +257,39 @@ def test_missing_environment_or_text(work: Path) -> None:
 
 
 def test_unknown_planner(work: Path) -> None:
-    res = envlex("run", "--env", str(ENV_FILE), "--text", "take the mug", "--planner", "nope",
-                 cwd=work)
+    res = envlex(
+        "run", "--env", str(ENV_FILE), "--text", "take the mug", "--planner", "nope", cwd=work
+    )
     assert res.returncode == 2
     assert "unknown planner 'nope'" in res.stderr and "fast-downward" in res.stderr
 
 
 def test_planner_not_installed_command(work: Path) -> None:
     cfg = work / "missing-planner.toml"
-    cfg.write_text('[planner]\nname = "command"\n[planner.command]\n'
-                   'argv = ["no-such-planner-xyz", "{domain}", "{problem}", "{plan}"]\n')
-    res = envlex("--config", str(cfg), "run", "--env", str(ENV_FILE), "--text", "take the mug",
-                 cwd=work)
+    cfg.write_text(
+        '[planner]\nname = "command"\n[planner.command]\n'
+        'argv = ["no-such-planner-xyz", "{domain}", "{problem}", "{plan}"]\n'
+    )
+    res = envlex(
+        "--config", str(cfg), "run", "--env", str(ENV_FILE), "--text", "take the mug", cwd=work
+    )
     assert res.returncode == 2
     assert "'no-such-planner-xyz' is not on PATH" in res.stderr
 
 
 def test_planner_not_installed_enhsp_without_java(work: Path) -> None:
     # A PATH without java: enhsp cannot run and must say so (sys.executable is absolute).
-    res = envlex("run", "--env", str(ENV_FILE), "--text", "take the mug", "--planner", "enhsp",
-                 cwd=work, env={"PATH": str(work)})
+    res = envlex(
+        "run",
+        "--env",
+        str(ENV_FILE),
+        "--text",
+        "take the mug",
+        "--planner",
+        "enhsp",
+        cwd=work,
+        env={"PATH": str(work)},
+    )
     assert res.returncode == 2
     assert "enhsp" in res.stderr and "Java" in res.stderr
 
@@ -238,8 +297,9 @@ def test_planner_not_installed_enhsp_without_java(work: Path) -> None:
 def test_model_file_of_another_version(work: Path) -> None:
     old = work / "old-model.json"
     old.write_text(json.dumps({"format": "envlex-model", "version": 99, "lexicon": []}))
-    res = envlex("run", "--env", str(ENV_FILE), "--text", "take the mug", "--model", str(old),
-                 cwd=work)
+    res = envlex(
+        "run", "--env", str(ENV_FILE), "--text", "take the mug", "--model", str(old), cwd=work
+    )
     assert res.returncode == 2
     assert "model file version 99" in res.stderr and "envlex train" in res.stderr
     other = work / "not-a-model.json"
@@ -250,9 +310,19 @@ def test_model_file_of_another_version(work: Path) -> None:
 
 def test_good_run_json_and_pddl(work: Path, demo_model: Path) -> None:
     out = work / "pddl"
-    res = envlex("run", "--env", str(ENV_FILE), "--text",
-                 "take the mug from the counter and put it on the snack table",
-                 "--model", str(demo_model), "--json", "--emit-pddl", str(out), cwd=work)
+    res = envlex(
+        "run",
+        "--env",
+        str(ENV_FILE),
+        "--text",
+        "take the mug from the counter and put it on the snack table",
+        "--model",
+        str(demo_model),
+        "--json",
+        "--emit-pddl",
+        str(out),
+        cwd=work,
+    )
     assert res.returncode == 0, res.stderr
     doc = json.loads(res.stdout)
     assert [c["verb"] for c in doc["clauses"]] == ["take", "put"]
@@ -269,8 +339,9 @@ def test_good_run_json_and_pddl(work: Path, demo_model: Path) -> None:
 def test_text_without_a_clause_exits_3(demo_model: Path, capsys) -> None:  # type: ignore[no-untyped-def]
     from envlex.cli import main
 
-    code = main(["run", "--env", str(ENV_FILE), "--text", "hello there", "--model",
-                 str(demo_model)])
+    code = main(
+        ["run", "--env", str(ENV_FILE), "--text", "hello there", "--model", str(demo_model)]
+    )
     assert code == 3
     assert "no clause found" in capsys.readouterr().err
 
@@ -289,8 +360,9 @@ def test_verbose_logs_each_planner_call_with_cache_hits() -> None:
 
         def solve(self, domain, problem, timeout=None):  # type: ignore[no-untyped-def]
             self.n += 1
-            return PlanResult(PlanStatus.SOLVED, (("grasp", "mug_1"),), "fake", 0.5,
-                              cached=self.n > 1)
+            return PlanResult(
+                PlanStatus.SOLVED, (("grasp", "mug_1"),), "fake", 0.5, cached=self.n > 1
+            )
 
     log = StringIO()
     p = LoggingPlanner(Inner(), log)
@@ -309,8 +381,13 @@ def test_quiet_prints_only_actions() -> None:
 
     from envlex.cli.run_cmd import emit, execute
 
-    tr = ClauseTrace("take(mug)", "(Grasping Robot Mug_1)", "lexicon", "take train 0#0",
-                     plan=("moveto Mug_1", "grasp Mug_1"))
+    tr = ClauseTrace(
+        "take(mug)",
+        "(Grasping Robot Mug_1)",
+        "lexicon",
+        "take train 0#0",
+        plan=("moveto Mug_1", "grasp Mug_1"),
+    )
     rep = execute("take the mug", _env(), _clauses()[:1], FakeSystem([tr]), FakeSimulator())
     buf = StringIO()
     emit(rep, Namespace(json=False, quiet=True, verbose=False), buf)
@@ -325,8 +402,9 @@ def test_model_store_round_trip_and_refusals(demo_model_file: Path, tmp_path: Pa
     from envlex.model.store import load_model, save_model
 
     stored = load_model(demo_model_file)
-    again = load_model(save_model(stored.model, stored.grounder, tmp_path / "m.json",
-                                  stored.trained_on))
+    again = load_model(
+        save_model(stored.model, stored.grounder, tmp_path / "m.json", stored.trained_on)
+    )
     assert again.model.lexicon.to_json() == stored.model.lexicon.to_json()
     assert list(again.model.weights) == list(stored.model.weights)
     assert again.grounder.to_json() == stored.grounder.to_json()

@@ -20,8 +20,12 @@ from envlex.world.environment import ROBOT, atom
 
 GOOD = {
     "objects": [
-        {"name": "Mug_1", "category": "Mug", "affordances": ["IsGraspable", "IsPourable"],
-         "states": ["Coffee"]},
+        {
+            "name": "Mug_1",
+            "category": "Mug",
+            "affordances": ["IsGraspable", "IsPourable"],
+            "states": ["Coffee"],
+        },
         {"name": "Table_1", "affordances": ["IsPlaceableOn"]},
         "Light_1",
     ],
@@ -65,24 +69,43 @@ def test_round_trip(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("mutate", "needles"),
     [
-        (lambda d: d["objects"][0]["affordances"].append("IsGrabbable"),
-         ["objects[0] (Mug_1).affordances[2]", "unknown affordance 'IsGrabbable'", "IsGraspable"]),
-        (lambda d: d["relations"].append(["On", "Cup_9", "Table_1"]),
-         ["relations[2][1]", "'Cup_9'", "not in 'objects'"]),
-        (lambda d: d["objects"].append({"name": "Mug_1"}),
-         ["objects[3].name", "duplicate name 'Mug_1'", "objects[0]"]),
-        (lambda d: d["relations"].append(["Above", "Mug_1", "Table_1"]),
-         ["relations[2]", "unknown predicate 'Above'"]),
-        (lambda d: d["relations"].append(["on", "Mug_1", "Table_1"]),
-         ["relations[2]", "unknown predicate 'on'", "did you mean 'On'"]),
-        (lambda d: d["relations"].append(["On", "Mug_1"]),
-         ["relations[2]", "On takes 2 arguments, got 1"]),
-        (lambda d: d["objects"][0].update(category="Cup"),
-         ["objects[0] (Mug_1).category", "'Cup'", "'Mug'"]),
-        (lambda d: d["objects"][0].update(colour="red"),
-         ["objects[0]", "unknown field 'colour'"]),
-        (lambda d: d["objects"][1].update(name="2nd table"),
-         ["objects[1].name", "not a valid name"]),
+        (
+            lambda d: d["objects"][0]["affordances"].append("IsGrabbable"),
+            [
+                "objects[0] (Mug_1).affordances[2]",
+                "unknown affordance 'IsGrabbable'",
+                "IsGraspable",
+            ],
+        ),
+        (
+            lambda d: d["relations"].append(["On", "Cup_9", "Table_1"]),
+            ["relations[2][1]", "'Cup_9'", "not in 'objects'"],
+        ),
+        (
+            lambda d: d["objects"].append({"name": "Mug_1"}),
+            ["objects[3].name", "duplicate name 'Mug_1'", "objects[0]"],
+        ),
+        (
+            lambda d: d["relations"].append(["Above", "Mug_1", "Table_1"]),
+            ["relations[2]", "unknown predicate 'Above'"],
+        ),
+        (
+            lambda d: d["relations"].append(["on", "Mug_1", "Table_1"]),
+            ["relations[2]", "unknown predicate 'on'", "did you mean 'On'"],
+        ),
+        (
+            lambda d: d["relations"].append(["On", "Mug_1"]),
+            ["relations[2]", "On takes 2 arguments, got 1"],
+        ),
+        (
+            lambda d: d["objects"][0].update(category="Cup"),
+            ["objects[0] (Mug_1).category", "'Cup'", "'Mug'"],
+        ),
+        (lambda d: d["objects"][0].update(colour="red"), ["objects[0]", "unknown field 'colour'"]),
+        (
+            lambda d: d["objects"][1].update(name="2nd table"),
+            ["objects[1].name", "not a valid name"],
+        ),
         (lambda d: d.update(version=7), ["version", "7"]),
         (lambda d: d.update(objects=[]), ["objects", "missing or empty"]),
         (lambda d: d["relations"].append(42), ["relations[2]", "must be a list"]),

@@ -175,18 +175,28 @@ def bench_planner(ctx: BenchContext) -> None:
     """
     from envlex.cli.check_planning import sample_cases
     from envlex.planning import pddl
-    from envlex.planning.planners import CachedPlanner, make_planner, planner_config
+    from envlex.planning.planners import (
+        CachedPlanner,
+        PlanStatus,
+        make_planner,
+        planner_config,
+    )
     from envlex.planning.solve import clear_memo, solve_goal
     from envlex.world.veil import load_corpus
 
+    DEFINITE = (PlanStatus.SOLVED, PlanStatus.UNSOLVABLE)  # noqa: N806
     cases = [
         c
         for c in sample_cases(load_corpus(), ctx.sample_size(40), ctx.seed)
         if not c.before.holds(c.goal)
     ]  # a goal that holds needs no planner call
     domain = pddl.domain_text()
-    problems = [pddl.problem_text(c.before, sorted(c.goal)) for c in cases]
+    texts = [pddl.problem_text(c.before, sorted(c.goal)) for c in cases]
+    # Different clauses can pose the same problem; time each distinct one once, so that
+    # "cold" means cold.
+    problems = list(dict.fromkeys(texts))
     ctx.note("problems", len(problems))
+    ctx.note("repeated problems dropped", len(texts) - len(problems))
     ctx.note(
         "mean_objects",
         round(statistics.fmean(len(c.before.objects) for c in cases), 1) if cases else None,
@@ -200,8 +210,10 @@ def bench_planner(ctx: BenchContext) -> None:
             planner = CachedPlanner(make_planner(name, ctx.config, cache=False), Path(tmp, name))
             first = first or planner
             cold = [planner.solve(domain, p) for p in ctx.progress(problems, f"{name} cold")]
+            # Timeouts and errors are not cached (they would be retried): time the rest.
+            definite = [p for p, r in zip(problems, cold, strict=True) if r.status in DEFINITE]
             warm = time_each(
-                lambda p, pl=planner: pl.solve(domain, p), ctx.progress(problems, f"{name} cached")
+                lambda p, pl=planner: pl.solve(domain, p), ctx.progress(definite, f"{name} cached")
             )
             ctx.timings(f"{name} cold", [r.seconds for r in cold])
             ctx.timings(

@@ -63,6 +63,10 @@ def _setup(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any, dict[str,
 
     config = load_config(getattr(args, "config", None))
     corpus = load_corpus(args.corpus)
+    if args.example is not None and args.example not in set(corpus.all_ids):
+        raise InputError(f"no example {args.example} (ids 0..{max(corpus.all_ids)})")
+    if args.limit is not None and args.limit < 1:
+        raise InputError(f"--limit must be at least 1, not {args.limit}")
     planner = make_planner(args.planner, config)
     simulator = default_simulator()
     progress = not args.quiet
@@ -161,8 +165,6 @@ def run(args: argparse.Namespace) -> int:
     corpus, model, system, simulator, planner, info = _setup(args)
     train_verbs = _train_verbs(corpus)
     if args.example is not None:
-        if args.example not in set(corpus.all_ids):
-            raise InputError(f"no example {args.example} (ids 0..{max(corpus.all_ids)})")
         ex = corpus[args.example]
         if args.example not in set(corpus.test_ids):
             print(f"envlex predict: note: example {ex.id} is a training text", file=sys.stderr)

@@ -740,6 +740,9 @@ def demo_pipeline(
     lookup = origin_lookup_for(trained_on)
     grounded_all = 0
     instructions = demo_instructions()
+    # One system for all instructions, in order: entries the search finds for a new verb
+    # join its lexicon, so a later instruction can reuse them (as in the paper's test runs).
+    system = model_system(stored, plan, simulator, config)
     for k, ins in enumerate(instructions):
         if only is not None and k + 1 not in only:
             continue
@@ -747,7 +750,6 @@ def demo_pipeline(
         t = time.perf_counter()
         clauses = parse_text(ins.text, env)
         timings = {"parse_s": time.perf_counter() - t}
-        system = model_system(stored, plan, simulator, config)
         rep = execute(
             ins.text,
             env,
