@@ -33,6 +33,12 @@ def register(subparsers: Any) -> None:
     which.add_argument(
         "--all", action="store_true", help="run all test texts in order and score them"
     )
+    which.add_argument(
+        "--dev",
+        action="store_true",
+        help="train on training texts only and score a held-out dev part of them "
+        "(with per-clause diagnostics); reads no test text",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--planner", metavar="NAME", help="planner name (default: [planner] name)")
     p.add_argument(
@@ -161,7 +167,66 @@ def _show(ex: Any, pred: Any, scores: dict[str, float], variant: str) -> str:
     return "\n".join(lines)
 
 
+def _run_dev(args: argparse.Namespace) -> int:
+    from envlex.config import load_config
+    from envlex.model.dev import clause_diagnostics, load_or_train_dev, summarize
+    from envlex.model.inference import Components
+    from envlex.model.systems import make_model_system
+    from envlex.planning.planners import make_planner
+    from envlex.world.simulator import default_simulator
+    from envlex.world.veil import load_corpus
+
+    config = load_config(getattr(args, "config", None))
+    corpus = load_corpus(args.corpus)
+    planner = make_planner(args.planner, config)
+    simulator = default_simulator()
+    t0 = time.perf_counter()
+    model, grounder, dev = load_or_train_dev(
+        corpus,
+        config,
+        lambda g: Components(g, planner, simulator),
+        None if args.no_cache else ".cache/model",
+        not args.quiet,
+    )
+    train_s = time.perf_counter() - t0
+    system = make_model_system(
+        args.variant, model, planner, simulator, grounder, config.get("model")
+    )
+    ids = list(dev)[: args.limit] if args.limit else list(dev)
+    per_text, rows, seconds = [], [], []
+    for eid in ids:
+        ex = corpus[eid]
+        t1 = time.perf_counter()
+        pred = system.predict(_text_input(ex))
+        seconds.append(time.perf_counter() - t1)
+        per_text.append({"example": eid, **_scores(ex, pred, simulator)})
+        rows.extend(clause_diagnostics(ex, pred, system))
+        if not args.quiet:
+            r = per_text[-1]
+            print(
+                f"[{len(per_text)}/{len(ids)}] dev {eid}: IED {r['ied']:.1f} END {r['end']:.1f}"
+                f" ({seconds[-1]:.1f} s)",
+                file=sys.stderr,
+                flush=True,
+            )
+    summary = summarize(per_text, rows)
+    seconds.sort()
+    summary.update(
+        variant=args.variant,
+        seconds_median=round(seconds[len(seconds) // 2], 2) if seconds else 0.0,
+        train_seconds=round(train_s, 1),
+    )
+    if args.json:
+        print(json.dumps({"summary": summary, "texts": per_text, "clauses": rows}, indent=2))
+    else:
+        for k, v in summary.items():
+            print(f"{k}: {v}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.dev:
+        return _run_dev(args)
     corpus, model, system, simulator, planner, info = _setup(args)
     train_verbs = _train_verbs(corpus)
     if args.example is not None:

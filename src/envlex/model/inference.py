@@ -49,6 +49,10 @@ class InferenceConfig:
     search_max_candidates: int = 600  # conjunctions scored per search round
     max_entries: int = 40  # most frequent lexicon entries instantiated per verb
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
+    # reorder each plan so that a moveto comes right before the action that needs it, as
+    # demonstrations do (the planner tends to walk to every object first); kept only when the
+    # reordered plan reaches the same environment
+    interleave_moves: bool = True
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> InferenceConfig:
@@ -210,6 +214,87 @@ class _State:
     recent: tuple[str, ...]
 
 
+#: Preparatory actions that :func:`interleave_moves` delays until an action needs them.
+PREPARATORY: tuple[str, ...] = ("moveto",)  # adding "grasp" measured worse
+
+
+def _pull(env: Environment, act: Action, pending: list[Action], sim: Any, depth: int) -> Any:
+    """The shortest list (≤ ``depth``) of pending preparatory actions after which ``act``
+    runs in ``env``, in pending order, with the environment before ``act``; ``None`` if none."""
+    for k, p in enumerate(pending):
+        r = sim.step(env, p)
+        if r.applicable and sim.step(r.env, act).applicable:
+            return [k], r.env
+    if depth > 1:
+        for k, p in enumerate(pending):
+            r = sim.step(env, p)
+            if r.applicable:
+                continue
+            found = _pull(env, p, pending[:k] + pending[k + 1 :], sim, depth - 1)
+            if found is None:
+                continue
+            (j,), e1 = found
+            jj = j if j < k else j + 1
+            r = sim.step(e1, p)
+            if r.applicable and sim.step(r.env, act).applicable:
+                return [jj, k], r.env
+    return None
+
+
+def interleave_moves(
+    env: Environment,
+    actions: Sequence[Action],
+    sim: Any,
+    preparatory: Sequence[str] = PREPARATORY,
+) -> tuple[Action, ...]:
+    """``actions`` with each preparatory action (``moveto``, ``grasp``) moved to just before
+    the first later action that cannot run without it (demonstration style: walk to X, grasp X,
+    walk to Y, put X on Y). Preparatory actions nothing needs stay at the end, in their order
+    (a grasp still pulls the moveto it needs). Returns ``actions`` unchanged if the reordered
+    plan does not reach the same environment (or the simulator cannot step single actions)."""
+    acts = tuple(actions)
+    if not hasattr(sim, "step") or not any(a.name in preparatory for a in acts):
+        return acts
+    pending = [a for a in acts if a.name in preparatory]
+    main = [a for a in acts if a.name not in preparatory]
+    out: list[Action] = []
+    cur = env
+
+    def emit(act: Action) -> bool:
+        nonlocal cur
+        r = sim.step(cur, act)
+        if not r.applicable:
+            found = _pull(cur, act, pending, sim, 2)
+            if found is None:
+                return False
+            idx, _ = found
+            for k in idx:
+                cur = sim.step(cur, pending[k]).env
+                out.append(pending[k])
+            for k in sorted(idx, reverse=True):
+                pending.pop(k)
+            r = sim.step(cur, act)
+        out.append(act)
+        cur = r.env
+        return True
+
+    for act in main:
+        if not emit(act):
+            return acts
+    while pending:  # what is left: grasps pull their moves, other moves close the plan
+        nxt = next((p for p in pending if p.name != "moveto"), None)
+        if nxt is None:
+            out.extend(pending)
+            break
+        pending.remove(nxt)
+        if not emit(nxt):
+            return acts
+    new = tuple(out)
+    if new == acts or sim.run(env, new).env != sim.run(env, acts).env:
+        return acts
+    return new
+
+
 def recent_objects(actions: Sequence[Action], limit: int) -> tuple[str, ...]:
     """The objects of the last actions, one per occurrence, oldest first (robot left out)."""
     objs = tuple(o for a in actions for o in a.objects if o != ROBOT)
@@ -291,6 +376,8 @@ def infer(
                     continue
                 found += 1
                 acts = tuple(sol.actions)
+                if cfg.interleave_moves:
+                    acts = interleave_moves(st.env, acts, comp.simulator)
                 run = comp.simulator.run(st.env, acts)
                 tr = _trace(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known
