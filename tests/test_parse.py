@@ -70,7 +70,7 @@ def test_duration() -> None:
 
 
 def test_object_conjunction_is_split_into_frames() -> None:
-    out = parse("take the cup and bowl from the table")
+    out = parse("take the cup and bowl from the table", split_conjunctions=True)
     assert [(c.verb, heads(c)) for c in out] == [
         ("take", ["cup", "table"]), ("take", ["bowl", "table"])]
     joined = reduce_graph(parse_graph("take the cup and bowl from the table",
@@ -80,11 +80,16 @@ def test_object_conjunction_is_split_into_frames() -> None:
 
 def test_verb_conjunction_and_lists() -> None:
     assert verbs(parse("Take the cup and place it on the table")) == ["take", "place"]
-    out = parse("Take all pots, cups, plates, and silverware and put them in the sink")
+    out = parse(
+        "Take all pots, cups, plates, and silverware and put them in the sink",
+        split_conjunctions=True,
+    )
     assert verbs(out) == ["take"] * 4 + ["put"]
     assert [heads(c)[0] for c in out[:4]] == ["pots", "cups", "plates", "silverware"]
     # A household noun that is also a WordNet verb stays a noun inside the list.
-    assert verbs(parse("Get the bag of chips and bowl on the table")) == ["get"]
+    assert verbs(parse("Get the bag of chips and bowl on the table", split_conjunctions=True)) == [
+        "get"
+    ]
 
 
 def test_run_on_text_without_punctuation() -> None:

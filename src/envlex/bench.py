@@ -452,4 +452,8 @@ def bench_run(ctx: BenchContext) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run through the importable module, so benchmarks that other modules register with
+    # `envlex.bench.benchmark` land in the same registry as the ones defined here.
+    from envlex.bench import main as _main
+
+    sys.exit(_main())

@@ -127,9 +127,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="which examples to compare (default: all 469)",
     )
     p.add_argument(
-        "--no-conjunction-split",
+        "--conjunction-split",
         action="store_true",
-        help="keep coordinated objects in one clause (as the corpus parse does)",
+        help="split coordinated objects into one clause each (the paper's appendix; off by "
+        "default, as in the corpus parse)",
     )
     p.add_argument(
         "--unlabelled",
@@ -171,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     for i in bar:
         ex = corpus[i]
         graph = parse_graph(
-            ex.text, split_conjunctions=False if args.no_conjunction_split else None
+            ex.text, split_conjunctions=True if args.conjunction_split else None
         )
         pred = reduce_graph(graph)
         gold = [c.clause for c in ex.clauses]
@@ -185,15 +186,16 @@ def run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
     summary: dict[str, object] = dict(total.summary())
-    if SPLIT_CONJUNCTIONS and not args.no_conjunction_split:
-        # The corpus parse keeps coordinated objects in one clause: the same comparison
-        # without the appendix's conjunction splitting shows how much of the gap that is.
-        joined = Agreement()
-        for i in ids:
-            ex = corpus[i]
-            pred = reduce_graph(parse_graph(ex.text, split_conjunctions=False))
-            joined = joined + compare(pred, [c.clause for c in ex.clauses])
-        summary["without_conjunction_split"] = joined.summary()
+    split_used = args.conjunction_split or SPLIT_CONJUNCTIONS
+    # The same comparison with the other setting of the appendix's conjunction splitting,
+    # which the corpus parse does not do, shows what it costs in agreement.
+    other = Agreement()
+    for i in ids:
+        ex = corpus[i]
+        pred = reduce_graph(parse_graph(ex.text, split_conjunctions=not split_used))
+        other = other + compare(pred, [c.clause for c in ex.clauses])
+    key = "without_conjunction_split" if split_used else "with_conjunction_split"
+    summary[key] = other.summary()
     return _print(summary, args.json)
 
 

@@ -691,9 +691,11 @@ def _build(graph: nx.DiGraph, items_by_sentence: list[list[_Frame | _Cond]], spl
     graph.graph["exits"] = pending
 
 
-#: Whether coordinated direct objects become one frame each (the paper's appendix). The
-#: corpus parse does not split them; see docs/language.md for the effect on agreement.
-SPLIT_CONJUNCTIONS = True
+#: Whether coordinated direct objects become one frame each (the paper's appendix). Off by
+#: default: the corpus parse, from which the lexicon is learned, keeps them in one clause,
+#: and splitting lowers agreement with it (docs/language.md); `split_conjunctions=True` or
+#: `parse-eval --conjunction-split` turns it on.
+SPLIT_CONJUNCTIONS = False
 
 
 def parse_graph(text: str, *, split_conjunctions: bool | None = None) -> nx.DiGraph:
