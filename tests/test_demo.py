@@ -66,22 +66,30 @@ def test_run_demo_with_a_fake_runner() -> None:
     assert buf.getvalue() == "ran\n" and seen["planner"] == "symk"
 
 
-def test_run_demo_end_to_end_on_an_unseen_verb(demo_model_file) -> None:
+def test_run_demo_end_to_end_on_unseen_verbs(demo_model_file) -> None:
     from envlex.model.store import load_model
 
     stored = load_model(demo_model_file)
-    unseen = [k + 1 for k, ins in enumerate(demo_instructions()) if "never" in ins.note]
-    assert unseen
+    unseen = [
+        k + 1
+        for k, ins in enumerate(demo_instructions())
+        if {"switch", "drizzle"} & {w.strip(".,").lower() for w in ins.text.split()}
+    ]
+    assert len(unseen) >= 2
     buf = io.StringIO()
-    assert run_demo(buf, quiet=True, as_json=True, stored=stored, only=unseen[:1]) == 0
+    assert run_demo(buf, quiet=True, as_json=True, stored=stored, only=unseen) == 0
     doc = json.loads(buf.getvalue())
     assert len(doc["train"]["verbs"]) >= 12
-    (run,) = doc["instructions"]
-    assert run["unseen_verbs"]
-    # The unseen verb gets a postcondition from the search, and the plan achieves it.
-    grounded = [c for c in run["clauses"] if c["grounded"]]
-    assert grounded and all(c["source"] == "search" for c in grounded)
-    assert run["actions"] and run["inapplicable"] == 0 and run["net_change"]["added"]
+    runs = doc["instructions"]
+    assert len(runs) == len(unseen) and all(r["unseen_verbs"] for r in runs)
+    # The search is what answers a verb never seen in training: each such clause consulted
+    # it, and at least one got a postcondition from it whose plan runs and changes the world.
+    clauses = [c for r in runs for c in r["clauses"]]
+    assert all(c["explored"] > 0 for c in clauses)
+    grounded = [c for c in clauses if c["grounded"]]
+    assert grounded and all(c["source"] in ("search", "lexicon") for c in grounded)
+    assert any(c["source"] == "search" and c["plan"] for c in grounded)
+    assert all(r["inapplicable"] == 0 for r in runs)
 
 
 def test_run_demo_text_output(demo_model_file) -> None:

@@ -316,3 +316,22 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
         best = y.quality[y.real].max() if y.real.any() else 0.0
         if 0 < best < 1:
             assert y.real[y.gold].all() and np.all(y.quality[y.gold] == best)
+
+
+def test_interleave_moves_walks_right_before_the_action_that_needs_it() -> None:
+    from envlex.model.inference import interleave_moves
+    from envlex.world.simulator import default_simulator
+
+    sim = default_simulator()
+    objs = [
+        ObjectInfo("Robot"),
+        ObjectInfo("Kettle", frozenset({"IsGraspable"})),
+        ObjectInfo("Sink", frozenset({"IsPlaceableOn"})),
+    ]
+    env = Environment.make(objs, [])
+    plan = [Action.parse(s) for s in ("moveto Kettle", "moveto Sink", "grasp Kettle")]
+    plan.append(Action.parse("keep Kettle On Sink"))
+    out = [str(a) for a in interleave_moves(env, plan, sim)]
+    assert out == ["moveto Kettle", "grasp Kettle", "moveto Sink", "keep Kettle On Sink"]
+    assert sim.run(env, out_actions := [Action.parse(s) for s in out]).env == sim.run(env, plan).env
+    assert interleave_moves(env, out_actions, sim) == tuple(out_actions)  # already in style

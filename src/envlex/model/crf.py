@@ -30,6 +30,9 @@ class PLInstance:
     quality: np.ndarray | None = None
     #: per row, whether it is a candidate inference would see (not an added gold form)
     real: np.ndarray | None = None
+    #: optional soft target over the rows (non-negative; replaces the uniform weight of the
+    #: gold rows): the objective is then the cross-entropy E_target[log p]
+    target: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.feats.ndim != 2 or self.gold.shape != (self.feats.shape[0],):
@@ -63,6 +66,10 @@ def log_pl(theta: np.ndarray, instances: Sequence[PLInstance]) -> float:
     total = 0.0
     for inst in instances:
         s = score(theta, inst.feats)
+        if inst.target is not None:
+            t = inst.target / inst.target.sum()
+            total += float(t @ s) - _logsumexp(s)
+            continue
         total += _logsumexp(s[inst.gold]) - _logsumexp(s)
     return total / len(instances)
 
@@ -76,6 +83,9 @@ def gradient(theta: np.ndarray, instances: Sequence[PLInstance]) -> np.ndarray:
         s = score(theta, inst.feats)
         p = np.exp(s - s.max())
         p /= p.sum()
+        if inst.target is not None:
+            g += (inst.target / inst.target.sum()) @ inst.feats - p @ inst.feats
+            continue
         sg = s[inst.gold]
         q = np.exp(sg - sg.max())
         q /= q.sum()

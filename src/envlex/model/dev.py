@@ -23,7 +23,9 @@ from typing import Any
 DEV_FRACTION = 0.15
 
 
-def dev_split(train_ids: Any, seed: int) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]:
+def dev_split(
+    train_ids: Any, seed: int
+) -> tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]:
     """``(fit, dev, tune)`` ids: dev is held out of the fit part, disjoint from tune."""
     from envlex.world.veil import tuning_split
 
@@ -77,8 +79,16 @@ def clause_diagnostics(ex: Any, pred: Any, system: Any) -> list[dict[str, Any]]:
         if actions and gold:
             recent = recent_objects(ex.demo.actions[: cc.start], system.config.recent)
             ranked, _, _ = candidates(
-                cc.clause, prev_clause, before, None, system.lexicon, system.stats,
-                system.weights, system.comp, system.config, recent,
+                cc.clause,
+                prev_clause,
+                before,
+                None,
+                system.lexicon,
+                system.stats,
+                system.weights,
+                system.comp,
+                system.config,
+                recent,
             )
             qual = [jaccard(c.form.postcondition, gold) for c in ranked]
             best = max(qual, default=0.0)

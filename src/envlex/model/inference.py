@@ -29,7 +29,7 @@ from envlex.language.clause import Clause
 from envlex.model.features import ClauseContext, FeatureStats, describe, features
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, format_postcondition
 from envlex.world.action import Action
-from envlex.world.environment import ROBOT, Environment
+from envlex.world.environment import ROBOT, Atom, Environment, Literal
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,10 @@ class InferenceConfig:
     # demonstrations do (the planner tends to walk to every object first); kept only when the
     # reordered plan reaches the same environment
     interleave_moves: bool = True
+    # open a closed container before grasping from it and close it after, as demonstrations
+    # do (the domain lets the robot grasp through a closed door); kept only when the final
+    # environment differs from the planner's in Near atoms at most
+    open_containers: bool = True
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> InferenceConfig:
@@ -295,6 +299,81 @@ def interleave_moves(
     return new
 
 
+def _door_of(env: Environment, container: str, sim: Any) -> tuple[Action, Action] | None:
+    """``(open D, close D)`` for a closed door D of ``container`` (with the robot near it),
+    found by trying ``open`` on every object; ``None`` if the container has no closed door."""
+    near = sim.step(env, Action("moveto", (container,))).env
+    before = {a for a in near.atoms if a.pred == "state" and a.args[0] == container}
+    for name in env.names:
+        r = sim.step(near, Action("open", (name,)))
+        if not r.applicable:
+            continue
+        after = {a for a in r.env.atoms if a.pred == "state" and a.args[0] == container}
+        if any("open" in a.args[-1].lower() for a in after - before):
+            return Action("open", (name,)), Action("close", (name,))
+    return None
+
+
+def _drop_idle_moves(env: Environment, actions: Sequence[Action], sim: Any) -> tuple[Action, ...]:
+    """``actions`` without the ``moveto X`` steps taken while the robot is already near X."""
+    out, cur = [], env
+    for act in actions:
+        if act.name == "moveto" and cur.holds([Literal(Atom("Near", (ROBOT, act.args[0])))]):
+            continue
+        out.append(act)
+        cur = sim.step(cur, act).env
+    return tuple(out)
+
+
+def open_containers(env: Environment, actions: Sequence[Action], sim: Any) -> tuple[Action, ...]:
+    """``actions`` where each ``grasp X`` of an object inside a container with a closed door
+    is wrapped in ``[moveto C,] open D, … grasp X, close D`` (demonstration style). Returns
+    ``actions`` unchanged when the result does not reach the planner's final environment up to
+    ``Near`` atoms."""
+    acts = tuple(actions)
+    if not hasattr(sim, "step") or not any(a.name == "grasp" for a in acts):
+        return acts
+    out: list[Action] = []
+    cur = env
+    for act in acts:
+        if act.name == "grasp":
+            inside = sorted(
+                a.args[1] for a in cur.atoms if a.pred == "In" and a.args[0] == act.args[0]
+            )
+            for c in inside:
+                door = _door_of(cur, c, sim)
+                if door is None:
+                    continue
+                j = len(out)
+                if j and out[-1] == Action("moveto", act.args):
+                    j -= 1  # open before walking to the object
+                pre = [door[0]]
+                if not cur.holds([Literal(Atom("Near", (ROBOT, c)), True)]):
+                    pre.insert(0, Action("moveto", (c,)))
+                out[j:j] = pre
+                out.append(act)
+                out.append(door[1])
+                cur = sim.run(env, out).env
+                break
+            else:
+                out.append(act)
+                cur = sim.step(cur, act).env
+            continue
+        out.append(act)
+        cur = sim.step(cur, act).env
+    new = _drop_idle_moves(env, out, sim)
+    if new == acts:
+        return acts
+
+    def core(e: Environment) -> frozenset:
+        return frozenset(a for a in e.atoms if a.pred != "Near")
+
+    res = sim.run(env, new)
+    if res.inapplicable or core(res.env) != core(sim.run(env, acts).env):
+        return acts
+    return new
+
+
 def recent_objects(actions: Sequence[Action], limit: int) -> tuple[str, ...]:
     """The objects of the last actions, one per occurrence, oldest first (robot left out)."""
     objs = tuple(o for a in actions for o in a.objects if o != ROBOT)
@@ -378,6 +457,8 @@ def infer(
                 acts = tuple(sol.actions)
                 if cfg.interleave_moves:
                     acts = interleave_moves(st.env, acts, comp.simulator)
+                if cfg.open_containers:
+                    acts = open_containers(st.env, acts, comp.simulator)
                 run = comp.simulator.run(st.env, acts)
                 tr = _trace(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known

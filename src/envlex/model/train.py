@@ -45,6 +45,12 @@ from envlex.model.inference import (
 #: Steps tried by ``step = "auto"`` (the paper's 0.005 first).
 STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 
+#: Exponent of the Jaccard index in the soft target of ``gold = "soft"``.
+SOFT_POWER = 2.0
+
+#: Gold modes tried by ``gold = "auto"`` (held-out choice on the tuning split).
+GOLD_MODES: tuple[str, ...] = ("closest", "soft")
+
 #: Bump when the model file format or training changes, so cached models are rebuilt.
 MODEL_VERSION = 2
 
@@ -77,7 +83,9 @@ class TrainConfig:
     # is step = 0.005 on the average.
     step: float | str = "auto"
     folds: int = 2
-    gold: str = "closest"  # or "exact" (see build_instances)
+    # "closest", "exact", "soft" (see build_instances) or "auto": the mode of GOLD_MODES
+    # whose held-out score (as for step = "auto") is highest
+    gold: str = "closest"
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -225,12 +233,16 @@ def build_instances(
                 if i + 1 < len(seq):  # the next clause's features see this candidate as z_{i-1}
                     vec = vec + features(golds[i + 1], ctxs[i + 1], stats, f, "search")
                 rows.append(vec)
+            qa = np.asarray(quality)
             out.append(
                 crf.PLInstance(
                     np.vstack(rows),
                     np.asarray(gold_mask, dtype=bool),
-                    np.asarray(quality),
+                    qa,
                     np.asarray([k < len(ranked) for k in range(len(forms))]),
+                    # soft target (gold="soft"): every candidate in proportion to its
+                    # Jaccard with the demonstration, squared to favour the closest
+                    qa**SOFT_POWER if gold == "soft" else None,
                 )
             )
             info["clauses"] += 1
@@ -273,13 +285,22 @@ def train_model(
     instances = training_instances(list(fit_examples))
     lexicon = induce_lexicon(instances)
     stats = FeatureStats.from_examples(list(fit_examples))
-    pl, info = build_instances(tune_examples, lexicon, stats, comp, icfg, progress, tcfg.gold)
+    modes = GOLD_MODES if tcfg.gold == "auto" else (tcfg.gold,)
+    base = "exact" if modes == ("exact",) else "closest"
+    pl, info = build_instances(tune_examples, lexicon, stats, comp, icfg, progress, base)
     groups = info.pop("groups")
+    steps = STEP_CANDIDATES if tcfg.step == "auto" else (float(tcfg.step),)
     selection: dict[str, float] = {}
-    if tcfg.step == "auto":
-        step, selection = choose_step(pl, groups, tcfg.iterations, tcfg.folds)
-    else:
-        step = float(tcfg.step)
+    best_key: tuple[float, int] | None = None
+    chosen = (modes[0], steps[0], pl)
+    for k, mode in enumerate(modes):
+        inst = _with_gold(pl, mode)
+        step, sel = choose_step(inst, groups, tcfg.iterations, tcfg.folds, steps)
+        selection.update({f"{mode}:{s}": v for s, v in sel.items()})
+        key = (sel[str(step)], -k)
+        if best_key is None or key > best_key:
+            best_key, chosen = key, (mode, step, inst)
+    gold_mode, step, pl = chosen
     full = crf.train(pl, N_FEATURES, tcfg.iterations, step)
     no_env = crf.train(pl, N_FEATURES, tcfg.iterations, step, mask=env_mask())
     meta = {
@@ -293,7 +314,7 @@ def train_model(
         "log_pl_start": crf.log_pl(np.zeros(N_FEATURES), pl),
         "log_pl_end": full.history[-1] if full.history else None,
         "log_pl_end_no_env": no_env.history[-1] if no_env.history else None,
-        "gold": tcfg.gold,
+        "gold": gold_mode,
         "top1_jaccard_prior": crf.top1_quality(prior_weights(), pl),
         "top1_jaccard_train": crf.top1_quality(full.weights, pl),
         "iterations": tcfg.iterations,
@@ -301,6 +322,20 @@ def train_model(
         "step_selection": selection,
     }
     return Model(lexicon, stats, full.weights, no_env.weights, meta)
+
+
+def _with_gold(instances: Sequence[crf.PLInstance], mode: str) -> list[crf.PLInstance]:
+    """The instances (built with ``gold="closest"``) under gold mode ``mode``."""
+    from dataclasses import replace
+
+    if mode in ("closest", "exact"):
+        return list(instances)
+    if mode == "soft":
+        return [
+            replace(x, target=(x.quality if x.quality is not None else x.gold) ** SOFT_POWER)
+            for x in instances
+        ]
+    raise ValueError(f"gold mode {mode!r} needs build_instances(gold={mode!r})")
 
 
 def choose_step(
@@ -334,13 +369,26 @@ def choose_step(
     return best, scores
 
 
+#: ``[model]`` keys that only act after training (plan post-processing, planner budget of
+#: inference): left out of the cache key, so changing them does not retrain.
+INFERENCE_ONLY: frozenset[str] = frozenset(
+    {"interleave_moves", "open_containers", "beam", "max_planner_calls"}
+)
+
+
 def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str:
     """A short hash of everything a trained model depends on (for the on-disk cache)."""
+    table = {k: v for k, v in config.get("model", {}).items() if k not in INFERENCE_ONLY}
+    inference = {
+        k: v
+        for k, v in asdict(InferenceConfig.from_config(table)).items()
+        if k not in INFERENCE_ONLY
+    }
     blob = json.dumps(
         {
             "v": MODEL_VERSION,
-            "model": config.get("model", {}),
-            "inference": asdict(InferenceConfig.from_config(config.get("model", {}))),
+            "model": table,
+            "inference": inference,
             "train": asdict(TrainConfig.from_config(config.get("model", {}))),
             "seed": seed,
             "grounder": grounder_name,
