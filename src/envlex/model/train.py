@@ -376,6 +376,19 @@ INFERENCE_ONLY: frozenset[str] = frozenset(
 )
 
 
+def _code_digest() -> str:
+    """A hash of the code and domain a trained model depends on, so edits invalidate the cache."""
+    from envlex.config import DOMAIN_FILE
+
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256(DOMAIN_FILE.read_bytes())
+    for sub in ("language", "semantics", "model", "planning", "world"):
+        for path in sorted((root / sub).glob("*.py")):
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str:
     """A short hash of everything a trained model depends on (for the on-disk cache)."""
     table = {k: v for k, v in config.get("model", {}).items() if k not in INFERENCE_ONLY}
@@ -392,6 +405,7 @@ def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str
             "train": asdict(TrainConfig.from_config(config.get("model", {}))),
             "seed": seed,
             "grounder": grounder_name,
+            "code": _code_digest(),
         },
         sort_keys=True,
         default=str,
