@@ -14,7 +14,6 @@ predicted vs demonstrated number of actions per clause.
 
 from __future__ import annotations
 
-import json
 import math
 from collections import Counter
 from pathlib import Path
@@ -38,28 +37,13 @@ def load_or_train_dev(
     corpus: Any, config: dict[str, Any], comp_factory: Any, cache_dir: str | None, progress: bool
 ) -> tuple[Any, Any, tuple[int, ...]]:
     """The dev model (trained on the reduced fit part), its grounder and the dev ids."""
-    from envlex.language.grounding import Grounder
-    from envlex.model.train import Model, model_key, train_model
+    from envlex.model.train import model_key, train_cached
 
     seed = int(config.get("seed", 13))
     fit, dev, tune = dev_split(corpus.train_ids, seed)
     key = model_key(config, seed, grounder_name=f"dev{DEV_FRACTION}")
     path = Path(cache_dir) / f"dev-{key}.json" if cache_dir else None
-    if path is not None and path.is_file():
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-            return Model.from_json(data["model"]), Grounder.from_json(data["grounder"]), dev
-        except (OSError, ValueError, KeyError, TypeError):
-            pass
-    fit_ex = corpus.examples(fit)
-    grounder = Grounder.fit(fit_ex, seed=seed)
-    comp = comp_factory(grounder)
-    model = train_model(fit_ex, corpus.examples(tune), comp, config.get("model", {}), progress)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"model": model.to_json(), "grounder": grounder.to_json()}))
-        tmp.replace(path)
+    model, grounder = train_cached(corpus, fit, tune, config, comp_factory, path, progress)
     return model, grounder, dev
 
 

@@ -211,6 +211,22 @@ def instances_from_examples(examples: Iterable[Any]) -> list[list[PostInstance]]
     return [by_example[i] for i in order]
 
 
+#: The counters of :class:`FeatureStats`, as they are saved and loaded.
+_COUNT_TABLES: tuple[str, ...] = (
+    "n_verb",
+    "atom",
+    "atom_abs",
+    "pair",
+    "pair_abs",
+    "atom_v",
+    "atom_abs_v",
+    "pair_v",
+    "pair_abs_v",
+    "trans",
+    "trans_prev",
+)
+
+
 @dataclass
 class FeatureStats:
     """Counts from the fit split behind the probability, transition and anchoring features."""
@@ -300,19 +316,7 @@ class FeatureStats:
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"n": self.n}
-        for name in (
-            "n_verb",
-            "atom",
-            "atom_abs",
-            "pair",
-            "pair_abs",
-            "atom_v",
-            "atom_abs_v",
-            "pair_v",
-            "pair_abs_v",
-            "trans",
-            "trans_prev",
-        ):
+        for name in _COUNT_TABLES:
             out[name] = dict(getattr(self, name))
         out["affordances"] = {k: sorted(v) for k, v in self.affordances.items()}
         out["states"] = {k: sorted(v) for k, v in self.states.items()}
@@ -321,19 +325,7 @@ class FeatureStats:
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> FeatureStats:
         st = cls(n=int(data["n"]))
-        for name in (
-            "n_verb",
-            "atom",
-            "atom_abs",
-            "pair",
-            "pair_abs",
-            "atom_v",
-            "atom_abs_v",
-            "pair_v",
-            "pair_abs_v",
-            "trans",
-            "trans_prev",
-        ):
+        for name in _COUNT_TABLES:
             setattr(st, name, Counter(data.get(name, {})))
         st.affordances = {k: frozenset(v) for k, v in data.get("affordances", {}).items()}
         st.states = {k: frozenset(v) for k, v in data.get("states", {}).items()}

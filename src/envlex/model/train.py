@@ -425,12 +425,27 @@ def load_or_train(
     ``comp_factory(grounder) -> Components`` supplies planner and simulator (not needed to
     train, but the components bundle the grounder for candidate generation).
     """
-    from envlex.language.grounding import Grounder
     from envlex.world.veil import tuning_split
 
     seed = int(config.get("seed", 13))
     fit_ids, tune_ids = tuning_split(corpus.train_ids, seed)
     path = Path(cache_dir) / f"model-{model_key(config, seed)}.json" if cache_dir else None
+    return train_cached(corpus, fit_ids, tune_ids, config, comp_factory, path, progress)
+
+
+def train_cached(
+    corpus: Any,
+    fit_ids: Sequence[int],
+    tune_ids: Sequence[int],
+    config: dict[str, Any],
+    comp_factory: Any,
+    path: Path | None,
+    progress: bool = False,
+) -> tuple[Model, Any]:
+    """Train on ``fit_ids`` (lexicon, statistics, grounder) and ``tune_ids`` (CRF), reading
+    the model from ``path`` when a valid copy is there and writing it there otherwise."""
+    from envlex.language.grounding import Grounder
+
     if path is not None and path.is_file():
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
@@ -438,7 +453,7 @@ def load_or_train(
         except (OSError, ValueError, KeyError, TypeError):
             pass  # a stale or damaged cache file is rebuilt
     fit = corpus.examples(fit_ids)
-    grounder = Grounder.fit(fit, seed=seed)
+    grounder = Grounder.fit(fit, seed=int(config.get("seed", 13)))
     comp = comp_factory(grounder)
     model = train_model(fit, corpus.examples(tune_ids), comp, config.get("model", {}), progress)
     if path is not None:
