@@ -41,16 +41,26 @@ def words(text: str) -> list[str]:
 @lru_cache(maxsize=1)
 def wordnet() -> Any:
     """The nltk WordNet reader, or :class:`WordNetMissing` saying how to install it."""
+    import warnings
+
     import nltk
+    from nltk.corpus.reader.wordnet import WordNetCorpusReader
+
+    class _Reader(WordNetCorpusReader):  # type: ignore[misc]
+        # nltk maps the loaded WordNet onto itself for the multilingual (OMW) functions,
+        # reading index.sense twice: two thirds of its start-up. envlex reads English only.
+        def map_wn(self, version: str = "wordnet") -> None:
+            return None
 
     if str(NLTK_DIR) not in nltk.data.path:
         nltk.data.path.insert(0, str(NLTK_DIR))
     if os.environ.get("NLTK_DATA") and os.environ["NLTK_DATA"] not in nltk.data.path:
         nltk.data.path.insert(0, os.environ["NLTK_DATA"])
-    from nltk.corpus import wordnet as wn
-
     try:
-        wn.ensure_loaded()
+        root = nltk.data.find("corpora/wordnet")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "multilingual functions are not available"
+            return _Reader(root, None)
     except (LookupError, OSError, ValueError) as exc:
         # nltk's LookupError text is a banner of asterisks; keep its first line with words.
         lines = [ln.strip() for ln in str(exc).splitlines() if re.search(r"[A-Za-z]", ln)]
@@ -62,7 +72,6 @@ def wordnet() -> Any:
             "`apt-get install wordnet-base wordnet-sense-index && "
             "bash tools/setup_wordnet.sh build/nltk_data`."
         ) from None
-    return wn
 
 
 @lru_cache(maxsize=65536)
