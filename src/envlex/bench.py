@@ -451,6 +451,47 @@ def bench_run(ctx: BenchContext) -> None:
         ctx.timings(f"in-process {k} (warm)", v)
 
 
+# ----------------------------------------------------------------------------- model
+
+
+@benchmark(
+    "predict",
+    help="seconds per test text of the full model (in process, trained model cached) and "
+    "planner calls per clause",
+    variant="full",
+)
+def bench_predict(ctx: BenchContext) -> None:
+    """The full model on a seeded sample of test texts (default 10), each from its start
+    environment with the training lexicon: seconds per text and planner calls per clause."""
+    import argparse
+    import random
+
+    from envlex.cli.predict import _setup, _text_input
+    from envlex.world.veil import load_corpus
+
+    corpus = load_corpus()
+    ids = sorted(random.Random(ctx.seed).sample(list(corpus.test_ids), ctx.sample_size(10)))
+    args = argparse.Namespace(
+        config=None,
+        corpus=None,
+        example=None,
+        limit=None,
+        planner=None,
+        variant=ctx.option("variant", "full"),
+        no_cache=False,
+        quiet=True,
+    )
+    _, _, system, _, _, _ = _setup(args)
+    seconds, calls = [], []
+    for eid in ctx.progress(ids, "predict", total=len(ids)):
+        pred, sec = timed(lambda eid=eid: system.predict(_text_input(corpus[eid])))
+        seconds.append(sec)
+        calls.extend(t.planner_calls for t in pred.trace)
+    ctx.note("texts", ids)
+    ctx.timings("seconds per test text", seconds)
+    ctx.note("planner_calls_per_clause", round(sum(calls) / len(calls), 2) if calls else None)
+
+
 if __name__ == "__main__":
     # Run through the importable module, so benchmarks that other modules register with
     # `envlex.bench.benchmark` land in the same registry as the ones defined here.
