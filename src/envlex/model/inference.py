@@ -26,7 +26,7 @@ import numpy as np
 
 from envlex.evaluation.system import ClauseTrace, TextInput, TextPrediction
 from envlex.language.clause import Clause
-from envlex.model.features import ClauseContext, FeatureStats, describe, features
+from envlex.model.features import ClauseContext, FeatureStats, describe, env_mask, features
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, format_postcondition
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Atom, Environment, Literal
@@ -150,9 +150,15 @@ def candidates(
             cache[key] = features(lf, cc, stats, prev_form, source)
         return cache[key]
 
+    # The mappings (instantiation) and the search beam are chosen without the environment
+    # features, as the tuning candidates are (the prior weights have none): with them the
+    # mapping can prefer objects whose literals happen to be false over the described ones, a
+    # kind of candidate the CRF never saw. The ranking below uses all of θ (dev: IED/END up).
+    gen_weights = weights * env_mask()
+
     def scorer(source: str) -> Callable[[LogicalForm], float]:
         def score(lf: LogicalForm) -> float:
-            return float(feats(lf, source) @ weights)
+            return float(feats(lf, source) @ gen_weights)
 
         return score
 
