@@ -14,12 +14,17 @@ from envlex.world.veil import load_corpus
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "pddl",
-        help="write domain.pddl and a problem for an example's environment and a goal",
-        description="Compile the recorded environment before step K of example N and a goal "
-        "(a conjunction such as '(On Kettle StoveFire_2) & !(Grasping Robot Kettle)') to PDDL. "
-        "Writes DIR/domain.pddl and DIR/exN-stepK.pddl for inspection or an external planner.",
+        help="write domain.pddl and a problem for an environment and a goal",
+        description="Compile an environment (the recorded one before step K of example N, or "
+        "an environment file) and a goal (a conjunction such as "
+        "'(On Kettle StoveFire_2) & !(Grasping Robot Kettle)') to PDDL. Writes DIR/domain.pddl "
+        "and DIR/exN-stepK.pddl (or DIR/<file stem>.pddl) for inspection or an external planner.",
     )
-    p.add_argument("--example", type=int, required=True, metavar="N", help="example id")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--example", type=int, metavar="N", help="VEIL-500 example id")
+    src.add_argument(
+        "--env", metavar="FILE", help="an environment file (JSON, see docs/usage.md, or .instenv)"
+    )
     p.add_argument(
         "--step", type=int, default=0, metavar="K", help="environment before step K (default 0)"
     )
@@ -36,11 +41,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    corpus = load_corpus(args.corpus)
-    envs = corpus[args.example].demo.environments
-    if not 0 <= args.step < len(envs):
-        raise InputError(f"example {args.example} has steps 0..{len(envs) - 1}, not {args.step}")
-    env = envs[args.step]
+    if args.env:
+        from envlex.world.envfile import load_environment
+
+        env = load_environment(args.env, args.corpus)
+        name, where = Path(args.env).stem, args.env
+    else:
+        envs = load_corpus(args.corpus)[args.example].demo.environments
+        if not 0 <= args.step < len(envs):
+            raise InputError(
+                f"example {args.example} has steps 0..{len(envs) - 1}, not {args.step}"
+            )
+        env = envs[args.step]
+        name, where = f"ex{args.example}-step{args.step}", f"example {args.example}"
     try:
         goal = parse_postcondition(args.goal)
     except ValueError as exc:
@@ -49,17 +62,17 @@ def run(args: argparse.Namespace) -> int:
         unknown = [o for o in lit.atom.objects if o not in env.by_name]
         if unknown:
             raise InputError(
-                f"bad --goal: {', '.join(unknown)} not in example {args.example}'s objects"
+                f"bad --goal: {', '.join(unknown)} not among the objects of {where}"
             )
     try:
-        text = problem_text(env, goal, name=f"ex{args.example}-step{args.step}")
+        text = problem_text(env, goal, name=name)
     except ValueError as exc:
         raise InputError(f"bad --goal: {exc}") from None
     out = Path(args.output)
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / "domain.pddl").write_text(domain_text(), encoding="utf-8")
-        prob = out / f"ex{args.example}-step{args.step}.pddl"
+        prob = out / f"{name}.pddl"
         prob.write_text(text, encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{out}: cannot write: {exc.strerror}") from None
