@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from envlex.errors import FormatError, InputError
+from envlex.errors import FormatError, InputError, read_json_file
 
 FORMAT = "envlex-model"
 VERSION = 1
@@ -126,17 +126,11 @@ def check_document(doc: object, path: str | Path) -> dict[str, Any]:
 def read_document(path: str | Path) -> dict[str, Any]:
     """Read and check a model file without building the model."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such model file ({_RETRAIN})") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or exc
-        raise FormatError(path, None, f"cannot read: {why}") from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FormatError(path, exc.lineno, f"not a model file: invalid JSON ({exc.msg})") from None
+    doc = read_json_file(
+        path,
+        missing=f"{path}: no such model file ({_RETRAIN})",
+        invalid=lambda exc: f"not a model file: invalid JSON ({exc.msg})",
+    )
     return check_document(doc, path)
 
 

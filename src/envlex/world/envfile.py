@@ -33,7 +33,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from envlex.errors import FormatError, InputError
+from envlex.errors import FormatError, InputError, read_json_file
 from envlex.world.environment import (
     AFFORDANCES,
     FLUENTS,
@@ -229,18 +229,11 @@ def _raw_name(raw: object) -> object:
 def read_environment_file(path: str | Path) -> Environment:
     """Read and validate an environment JSON file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such environment file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        why = getattr(exc, "strerror", None) or exc
-        raise FormatError(path, None, f"cannot read: {why}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        msg = f"invalid JSON: {exc.msg} (column {exc.colno})"
-        raise FormatError(path, exc.lineno, msg) from None
+    data = read_json_file(
+        path,
+        missing=f"{path}: no such environment file",
+        invalid=lambda exc: f"invalid JSON: {exc.msg} (column {exc.colno})",
+    )
     return environment_from_json(data, path)
 
 
