@@ -59,3 +59,41 @@ def test_category_and_action_parsing() -> None:
     assert act.objects == ("Kettle", "Sink") and str(act) == "keep Kettle On Sink"
     with pytest.raises(ValueError, match="unknown action name"):
         Action.parse("teleport Kettle")
+
+
+def test_atoms_and_literals_survive_pickling_into_another_process() -> None:
+    """Hashes are cached per object: a pickled atom must rehash in a process whose string
+    hashes differ (another PYTHONHASHSEED), or sets of atoms would silently miss."""
+    import os
+    import pickle
+    import subprocess
+    import sys
+
+    lit = Literal(atom("On", "Cup_1", "Table_1"), False)
+    blob = pickle.dumps(frozenset({lit, lit.atom}))
+    script = (
+        "import pickle, sys\n"
+        "from envlex.world.environment import Atom, Literal\n"
+        "s = pickle.loads(sys.stdin.buffer.read())\n"
+        "a = Atom('On', ('Cup_1', 'Table_1'))\n"
+        "print(a in s, Literal(a, False) in s, Literal(a) in s)\n"
+    )
+    for seed in ("1", "2"):
+        run = subprocess.run(
+            [sys.executable, "-c", script],
+            input=blob,
+            capture_output=True,
+            env={**os.environ, "PYTHONHASHSEED": seed},
+        )
+        assert run.returncode == 0, run.stderr
+        assert run.stdout.decode().split() == ["True", "True", "False"]
+
+
+def test_equality_and_order_of_atoms_and_literals() -> None:
+    a, b = atom("On", "Cup_1", "Table_1"), atom("On", "Cup_1", "Table_1")
+    assert a == b and hash(a) == hash(b) and a is not b
+    assert a != atom("On", "Cup_1", "Sink_1") and a != atom("In", "Cup_1", "Table_1")
+    assert Literal(a) == Literal(b) and Literal(a) != Literal(a, False)
+    assert a != ("On", ("Cup_1", "Table_1")) and Literal(a) != a
+    assert sorted([atom("On", "B"), atom("In", "Z"), atom("On", "A")]) == [
+        atom("In", "Z"), atom("On", "A"), atom("On", "B")]

@@ -144,3 +144,28 @@ def test_stats_round_trip_json() -> None:
     st = stats()
     back = FeatureStats.from_json(st.to_json())
     assert back.to_json() == st.to_json()
+
+
+def test_probability_features_ignore_literal_order_and_memo() -> None:
+    """Same literals built in another order, with or without a memo: identical values, equal
+    to the plain means of the literal and pair probabilities."""
+    import itertools
+    import statistics
+
+    from envlex.model.features import _literal_probs, _pair_probs, _prob_features
+    from envlex.world.environment import Literal
+
+    st = stats()
+    text = ["(On Cup_1 Table_1)", "!(On Cup_1 Sink_1)", "(Near Robot Table_1)", "(On Mug_1 Sink_1)"]
+    forward = frozenset(parse_postcondition(" & ".join(text)))
+    backward = frozenset(reversed(list(parse_postcondition(" & ".join(reversed(text))))))
+    memo: dict = {}
+    plain = _prob_features(forward, "put", st)
+    assert plain == _prob_features(backward, "put", st) == _prob_features(forward, "put", st, memo)
+    assert _prob_features(backward, "put", st, memo) == plain  # memo hits, other order
+    lits: list[Literal] = sorted(forward)
+    singles = [_literal_probs(x, "put", st) for x in lits]
+    pairs = [_pair_probs(a, b, "put", st) for a, b in itertools.combinations(lits, 2)]
+    expected = [statistics.fmean(c) for c in zip(*singles, strict=True)]
+    expected += [statistics.fmean(c) for c in zip(*pairs, strict=True)]
+    assert np.allclose(plain, expected) and any(v > 0 for v in plain)

@@ -228,3 +228,19 @@ def test_training_entries_recover_their_demonstration(corpus):
         assert res.best.postcondition == inst.postcondition, entry
     assert len(lex) > 20
     assert 0 < approximated < len(lex)
+
+
+def test_best_first_equals_a_full_sort_by_score_then_text():
+    import random
+
+    from envlex.semantics.instantiate import _best_first
+
+    forms = [
+        LogicalForm.from_postcondition("put", parse_postcondition(f"(On Cup_{i} Table_1)"))
+        for i in range(30)
+    ]
+    rng = random.Random(3)
+    for keep in (0, 1, 5, 29, 30, 40):
+        scored = [(float(rng.choice([0.0, 0.5, 1.0])), f) for f in forms]
+        full = [f for _, _, f in sorted((-s, str(f), f) for s, f in scored)][: max(keep, 0)]
+        assert _best_first(scored, keep) == full

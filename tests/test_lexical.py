@@ -58,3 +58,58 @@ def test_missing_wordnet_says_how_to_install(tmp_path: Path) -> None:
     assert "make setup" in message
     assert "wordnet-base" in message and "wordnet-sense-index" in message
     assert "Traceback" not in message and "\n" not in message
+
+
+def test_lazy_index_agrees_with_nltks_full_index() -> None:
+    """The on-demand index gives, lemma by lemma, what nltk's start-up parse of the files gives.
+
+    Checked on every 40th lemma of each file plus chosen ones (several parts of speech,
+    adjective satellites, multi-word names, the files' first and last lemmas, unknowns).
+    """
+    import warnings
+
+    import nltk
+    from nltk.corpus.reader.wordnet import WordNetCorpusReader
+
+    ours = wordnet()._lemma_pos_offset_map
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        full = WordNetCorpusReader(nltk.data.find("corpora/wordnet"), None)
+    theirs = full._lemma_pos_offset_map
+    names = sorted(theirs)
+    sample = names[::40] + [names[0], names[-1]]
+    sample += ["light", "dark", "close", "fast", "hot_water", "ice_cream", "turn_on", "'hood"]
+    for name in sample:
+        assert ours[name] == dict(theirs[name]), name
+        assert name in ours
+    for unknown in ("xboxcontroller", "", "zzzz", "  ", "aaa_aaa_aaa"):
+        assert ours[unknown] == {} and unknown not in ours
+    assert wordnet().synsets("lighter", "a") == full.synsets("lighter", "a")
+
+
+def test_find_line_on_a_small_sorted_file() -> None:
+    from envlex.language.lexical import _find_line
+
+    data = b"  1 licence line\n  2 more licence\na n 1\nab n 2\nb v 3\nzz r 4"
+    assert _find_line(data, b"a") == b"a n 1"
+    assert _find_line(data, b"ab") == b"ab n 2"
+    assert _find_line(data, b"zz") == b"zz r 4"  # the last line has no newline
+    for missing in (b"", b"0", b"aa", b"c", b"zzz"):
+        assert _find_line(data, missing) is None
+
+
+def test_import_leaves_scipy_stats_out_and_nltk_works() -> None:
+    """nltk is imported without scipy.stats (its start-up cost), and still works after."""
+    script = textwrap.dedent(
+        """
+        import sys
+        from envlex.language.lexical import lemma, tokenize
+        print("scipy.stats" in sys.modules, lemma("grabbed", "v"), tokenize("Go!"))
+        import scipy.stats
+        print(round(float(scipy.stats.norm.cdf(0.0)), 2))
+        """
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split("\n")[:2] == ["False grab ['Go', '!']", "0.5"]

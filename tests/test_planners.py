@@ -356,3 +356,85 @@ def test_benchmark_registry_and_main(monkeypatch, capsys):
         "mean_s": None,
         "max_s": None,
     }
+
+
+# ----------------------------------------------------------------------------- command memo
+
+
+def test_engine_command_is_remembered_and_reused(tmp_path):
+    memo = tmp_path / "engines"
+    first = pl.UPPlanner("fast-downward", {}, 30, memo_dir=memo)
+    assert first._engine_obj is not None  # built by unified-planning's factory
+    (stored,) = memo.glob("fast-downward-*.json")
+    assert "{domain}" in stored.read_text() and "{plan}" in stored.read_text()
+    second = pl.UPPlanner("fast-downward", {}, 30, memo_dir=memo)
+    assert second._engine_obj is None and second.command == first.command
+    problem = tiny_problem("(on cup1 shelf)")
+    res = second.solve(TINY_DOMAIN, problem)
+    assert res.status is PlanStatus.SOLVED and validate(TINY_DOMAIN, problem, res.steps)
+    assert second._engine_obj is None  # "exit 0 with a plan" needs no engine
+    # Other outcomes are classified by the engine, built on demand.
+    assert second.solve(TINY_DOMAIN, tiny_problem(graspable=False)).status is (
+        PlanStatus.UNSOLVABLE
+    )
+    assert second._engine_obj is not None
+    # Other options are another engine: not this memo.
+    other = pl.UPPlanner(
+        "fast-downward", {"fast_downward_alias": "lama-first"}, 30, memo_dir=memo
+    )
+    assert other._engine_obj is not None and len(list(memo.glob("*.json"))) == 2
+
+
+def test_stale_or_damaged_command_memo_is_rebuilt(tmp_path):
+    memo = tmp_path / "engines"
+    pl.UPPlanner("fast-downward", {}, 30, memo_dir=memo)
+    (stored,) = memo.glob("*.json")
+    stored.write_text('{"argv": ["/no/such/python", "/no/such/driver.py", "{domain}"]}')
+    again = pl.UPPlanner("fast-downward", {}, 30, memo_dir=memo)
+    assert again._engine_obj is not None and again.command[0] != "/no/such/python"
+    assert "/no/such" not in stored.read_text()  # rewritten
+    stored.write_text("{not json")
+    assert pl.UPPlanner("fast-downward", {}, 30, memo_dir=memo)._engine_obj is not None
+
+
+def test_remembered_command_plans_without_importing_unified_planning(tmp_path):
+    import subprocess
+    import textwrap
+
+    memo = tmp_path / "engines"
+    pl.UPPlanner("fast-downward", {}, 30, memo_dir=memo)
+    (tmp_path / "d.pddl").write_text(TINY_DOMAIN)
+    (tmp_path / "p.pddl").write_text(tiny_problem())
+    script = textwrap.dedent(
+        f"""
+        import sys
+        from pathlib import Path
+        from envlex.planning.planners import UPPlanner
+        tmp = Path({str(tmp_path)!r})
+        p = UPPlanner("fast-downward", {{}}, 30, memo_dir=tmp / "engines")
+        r = p.solve((tmp / "d.pddl").read_text(), (tmp / "p.pddl").read_text())
+        print(r.status.value, len(r.steps), "unified_planning" in sys.modules)
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    status, steps, imported = out.stdout.split()
+    assert status == "solved" and int(steps) >= 3 and imported == "False"
+
+
+@pytest.mark.parametrize("name", ["fast-downward", "symk", "enhsp"])
+def test_engines_call_exit_zero_with_a_plan_solved(name):
+    # The direct path reads "exit code 0 and a plan file" as solved without asking the
+    # engine; this is what each engine's own classification says.
+    module = pl._UP_ENGINES[name][1]
+    if importlib.util.find_spec(module) is None:
+        pytest.skip(f"{module} not installed")
+    from unified_planning.engines import PlanGenerationResultStatus as S
+
+    engine = pl._make_engine(name, {})
+    status = engine._result_status(pl._NO_METRICS, "(moveto cup1)\n", 0, [])
+    assert status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY)
+    assert engine._result_status(pl._NO_METRICS, None, 0, []) not in (
+        S.SOLVED_SATISFICING,
+        S.SOLVED_OPTIMALLY,
+    )

@@ -9,19 +9,48 @@ from __future__ import annotations
 
 import os
 import re
+import sys
+from collections.abc import Callable, Iterator, Mapping
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
-
-from nltk.tokenize import RegexpTokenizer
 
 from envlex.config import PROJECT_ROOT
 from envlex.errors import EnvlexError
+
+
+def _import_nltk() -> None:
+    """Import nltk without the scipy.stats its package import loads for one statistic.
+
+    ``import nltk`` imports ``nltk.collocations``, whose Fisher test takes ``scipy.stats``
+    if it can (0.6 s of a 0.9 s import) and otherwise stands in a stub; envlex uses neither.
+    Should a future nltk need scipy.stats outright, it is imported normally.
+    """
+    if "nltk" in sys.modules or "scipy.stats" in sys.modules:
+        return
+    sys.modules["scipy.stats"] = None  # type: ignore[assignment]  # "import fails"
+    try:
+        import nltk  # noqa: F401
+    except ImportError:
+        for name in [m for m in sys.modules if m == "nltk" or m.startswith("nltk.")]:
+            del sys.modules[name]
+    finally:
+        del sys.modules["scipy.stats"]
+
+
+_import_nltk()
+
+from nltk.tokenize import RegexpTokenizer  # noqa: E402 -- after the import above
 
 NLTK_DIR = PROJECT_ROOT / "build" / "nltk_data"
 
 # Letters of any script (so "crème" stays one word), an apostrophe suffix, numbers, and
 # single punctuation marks.
 _TOKENIZER = RegexpTokenizer(r"[^\W\d_]+(?:['\u2019][^\W\d_]+)?|\d+(?:\.\d+)?|[^\w\s]")
+
+
+# nltk's order of WordNet's four index files (its ``_FILEMAP``).
+_INDEX_FILES = (("a", "adj"), ("r", "adv"), ("n", "noun"), ("v", "verb"))
 
 
 class WordNetMissing(EnvlexError):
@@ -38,6 +67,87 @@ def words(text: str) -> list[str]:
     return [t.lower() for t in tokenize(text) if t[0].isalpha()]
 
 
+class LazyLemmaIndex(Mapping[str, dict[str, list[int]]]):
+    """WordNet's lemma index (lemma -> part of speech -> synset offsets), read on demand.
+
+    nltk parses all four ``index.*`` files line by line when its reader starts (about a
+    second). The files are sorted, as WordNet's own C library relies on, so a lemma is found
+    by binary search over the file bytes instead; only looked-up lemmas are parsed.
+    """
+
+    def __init__(self, files: Mapping[str, Path], is_satellite: Callable[[int], bool]) -> None:
+        self._data = {pos: path.read_bytes() for pos, path in files.items()}
+        self._is_satellite = is_satellite
+        self._cache: dict[str, dict[str, list[int]]] = {}
+
+    def __getitem__(self, lemma: str) -> dict[str, list[int]]:
+        # Like nltk's defaultdict: an unknown lemma has no senses (not a KeyError).
+        found = self._cache.get(lemma)
+        if found is None:
+            found = self._cache[lemma] = self._lookup(lemma)
+        return found
+
+    def __contains__(self, lemma: object) -> bool:
+        return isinstance(lemma, str) and bool(self[lemma])
+
+    def __iter__(self) -> Iterator[str]:
+        seen: set[str] = set()
+        for data in self._data.values():
+            for line in data.splitlines():
+                if line[:1] != b" ":
+                    word = line.split(b" ", 1)[0].decode()
+                    if word not in seen:
+                        seen.add(word)
+                        yield word
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+    def _lookup(self, lemma: str) -> dict[str, list[int]]:
+        key = lemma.encode("utf-8")
+        senses: dict[str, list[int]] = {}
+        for pos, data in self._data.items():
+            line = _find_line(data, key)
+            if line is None:
+                continue
+            offsets = _index_offsets(line)
+            senses[pos] = offsets
+            if pos == "a":  # nltk lists the satellites of an adjective under "s" as well
+                senses["s"] = [o for o in offsets if self._is_satellite(o)]
+        return senses
+
+
+def _find_line(data: bytes, key: bytes) -> bytes | None:
+    """The line of the sorted index ``data`` whose first field is ``key``, if any.
+
+    The licence header's lines start with a space, so they sort before every lemma.
+    """
+    if not key or b" " in key:  # the header lines' "first field" is empty
+        return None
+    lo, hi = 0, len(data)
+    while lo < hi:  # lo and hi are always at line starts
+        start = data.rfind(b"\n", 0, (lo + hi) // 2) + 1
+        end = data.find(b"\n", start)
+        end = len(data) if end < 0 else end
+        space = data.find(b" ", start, end)
+        word = data[start : end if space < 0 else space]
+        if word == key:
+            return data[start:end]
+        if word < key:
+            lo = end + 1
+        else:
+            hi = start
+    return None
+
+
+def _index_offsets(line: bytes) -> list[int]:
+    """The synset offsets of one ``index.*`` line (format of WordNet's ``wndb(5)``)."""
+    fields = line.split()
+    n_synsets, n_pointers = int(fields[2]), int(fields[3])
+    first = 4 + n_pointers + 2  # past the pointer symbols, sense count and tagsense count
+    return [int(f) for f in fields[first : first + n_synsets]]
+
+
 @lru_cache(maxsize=1)
 def wordnet() -> Any:
     """The nltk WordNet reader, or :class:`WordNetMissing` saying how to install it."""
@@ -51,6 +161,20 @@ def wordnet() -> Any:
         # reading index.sense twice: two thirds of its start-up. envlex reads English only.
         def map_wn(self, version: str = "wordnet") -> None:
             return None
+
+        # nltk scans data.adj for satellite synsets at start-up; ask per offset instead.
+        def _scan_satellites(self) -> None:
+            self.satellite_offsets = None
+
+        def _is_satellite(self, offset: int) -> bool:
+            fh = self._data_file("a")
+            fh.seek(offset)
+            fields = fh.readline().split(None, 3)
+            return len(fields) > 2 and fields[2] == "s"
+
+        def _load_lemma_pos_offset_map(self) -> None:
+            files = {pos: Path(self.abspath(f"index.{suffix}")) for pos, suffix in _INDEX_FILES}
+            self._lemma_pos_offset_map = LazyLemmaIndex(files, self._is_satellite)
 
     if str(NLTK_DIR) not in nltk.data.path:
         nltk.data.path.insert(0, str(NLTK_DIR))

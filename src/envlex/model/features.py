@@ -335,6 +335,10 @@ class FeatureStats:
 # --------------------------------------------------------------------------- per clause
 
 
+#: A literal's or pair's probabilities: overall, given the verb, and of its abstract form.
+ProbRow = tuple[float, float, float, float]
+
+
 @dataclass
 class ClauseContext:
     """Everything the features of one clause read, with a cache of ρ and best objects."""
@@ -346,6 +350,13 @@ class ClauseContext:
     verb: str = ""
     _rho: dict[tuple[int, str], float] = field(default_factory=dict, repr=False)
     _best: dict[int, str | None] = field(default_factory=dict, repr=False)
+    _probs: dict[int, dict[Any, ProbRow]] = field(
+        default_factory=dict, repr=False
+    )
+
+    def prob_memo(self, stats: FeatureStats) -> dict[Any, ProbRow]:
+        """This clause's memo of literal and pair probabilities under ``stats``."""
+        return self._probs.setdefault(id(stats), {})
 
     def rho(self, d: int, obj: str) -> float:
         key = (d, obj)
@@ -375,28 +386,61 @@ def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:
     return precision, recall
 
 
-def _prob_features(post: frozenset[Literal], verb: str, st: FeatureStats) -> list[float]:
-    lits = sorted(post)
-    if not lits:
+def _literal_probs(lit: Literal, verb: str, st: FeatureStats) -> ProbRow:
+    """P(literal), P(literal | verb), and the same for its abstract form."""
+    ck, ak = concrete_key(lit), abstract_key(lit)
+    return (
+        st.prob("atom", ck),
+        st.prob("atom", ck, verb),
+        st.prob("atom_abs", ak),
+        st.prob("atom_abs", ak, verb),
+    )
+
+
+def _pair_probs(a: Literal, b: Literal, verb: str, st: FeatureStats) -> ProbRow:
+    """The four probabilities of a conjunction of two literals."""
+    ck, ak = concrete_pair_key(a, b), abstract_pair_key(a, b)
+    return (
+        st.prob("pair", ck),
+        st.prob("pair", ck, verb),
+        st.prob("pair_abs", ak),
+        st.prob("pair_abs", ak, verb),
+    )
+
+
+def _prob_features(
+    post: frozenset[Literal],
+    verb: str,
+    st: FeatureStats,
+    memo: dict[Any, ProbRow] | None = None,
+) -> list[float]:
+    """Mean probabilities of the postcondition's literals and of its pairs of literals.
+
+    ``memo`` (one per clause, verb and statistics) keeps each literal's and pair's row: the
+    candidates of a clause share most of their literals. The means use ``math.fsum``, exact
+    and so independent of the set's iteration order (no sorting needed).
+    """
+    if not post:
         return [0.0] * 8
-    ck = [concrete_key(x) for x in lits]
-    ak = [abstract_key(x) for x in lits]
-    pairs = _pairs(lits, limit=len(lits))
-    if pairs:
-        cpk = [concrete_pair_key(a, b) for a, b in pairs]
-        apk = [abstract_pair_key(a, b) for a, b in pairs]
-        pt, pat = "pair", "pair_abs"
-    else:  # a single literal is its own (only) conjunction of at most two atoms
-        cpk, apk, pt, pat = ck, ak, "atom", "atom_abs"
-    return [
-        _mean([st.prob("atom", k) for k in ck]),
-        _mean([st.prob("atom", k, verb) for k in ck]),
-        _mean([st.prob("atom_abs", k) for k in ak]),
-        _mean([st.prob("atom_abs", k, verb) for k in ak]),
-        _mean([st.prob(pt, k) for k in cpk]),
-        _mean([st.prob(pt, k, verb) for k in cpk]),
-        _mean([st.prob(pat, k) for k in apk]),
-        _mean([st.prob(pat, k, verb) for k in apk]),
+    memo = {} if memo is None else memo
+    lits = list(post)
+    singles = []
+    for lit in lits:
+        found = memo.get(lit)
+        if found is None:
+            found = memo[lit] = _literal_probs(lit, verb, st)
+        singles.append(found)
+    pairs = []
+    for a, b in itertools.combinations(lits, 2):
+        found = memo.get((a, b)) or memo.get((b, a))  # a pair's row is symmetric
+        if found is None:
+            found = memo[(a, b)] = _pair_probs(a, b, verb, st)
+        pairs.append(found)
+    # A single literal is its own (only) conjunction of at most two atoms.
+    pairs = pairs or singles
+    n, m = len(singles), len(pairs)
+    return [math.fsum(col) / n for col in zip(*singles, strict=True)] + [
+        math.fsum(col) / m for col in zip(*pairs, strict=True)
     ]
 
 
@@ -454,12 +498,13 @@ def features(
     """φ for candidate ``lf`` of clause ``cc`` following ``prev`` (z_{i-1}); order FEATURE_NAMES."""
     post = lf.postcondition
     precision, recall = _correlation(lf, cc)
-    n_unsat = sum(1 for lit in post if not lit.holds(cc.env.atoms))
+    atoms = cc.env.atoms
+    n_unsat = sum(1 for lit in post if (lit.atom in atoms) != lit.positive)
     vec = [
         1.0 if source == "search" else 0.0,
         precision,
         recall,
-        *_prob_features(post, cc.verb, stats),
+        *_prob_features(post, cc.verb, stats, cc.prob_memo(stats)),
         _anchor_similarity(lf, stats),
         _relation_consistency(post, cc),
         _transition(post, prev, stats),

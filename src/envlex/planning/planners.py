@@ -11,7 +11,9 @@ Our compiler already produces PDDL text, and all three engines are ``PDDLPlanner
 i.e. they are defined by a command line over a domain file and a problem file
 (``_get_cmd``). So by default (``mode = "direct"``) we ask the factory's engine for that
 command line, run it on the compiler's files with our own timeout, read the IPC plan file
-and let the engine classify its exit code (``_result_status``). ``mode = "up"`` keeps the
+and let the engine classify any exit code other than "0 with a plan" (``_result_status``).
+The command line is remembered in the plan cache (``engines/``), so a process whose plans
+need a planner run does not import unified-planning again. ``mode = "up"`` keeps the
 full ``PDDLReader`` + ``OneshotPlanner.solve`` route (used by ``make bench`` to measure the
 difference, and for engines that are not ``PDDLPlanner``\\ s). See ``docs/planning.md``.
 """
@@ -230,8 +232,102 @@ _BAD_INPUT_TEXT = re.compile(r"grammar is violated|syntax error|parse error", re
 _NO_METRICS = SimpleNamespace(quality_metrics=[])
 
 
+def _make_engine(name: str, params: Mapping[str, Any]) -> Any:
+    """``OneshotPlanner(name=...)`` for our planner ``name``, with errors that say what to do."""
+    engine_name, _, package = _UP_ENGINES[name]
+    import unified_planning.shortcuts as up
+    from unified_planning.exceptions import UPException
+
+    up.get_environment().credits_stream = None  # no credits banner on every process
+    try:
+        return up.OneshotPlanner(name=engine_name, params=dict(params))
+    except UPException as exc:
+        raise PlannerUnavailable(
+            f"planner {name!r}: unified-planning cannot create engine {engine_name!r} "
+            f"({type(exc).__name__}: {exc}); reinstall it with `pip install {package}`"
+        ) from None
+    except TypeError as exc:  # an unknown engine parameter in [planner.params]
+        raise InputError(f"planner {name!r}: bad parameters {dict(params)}: {exc}") from None
+
+
+def _file_names(tmp: str) -> dict[str, Path]:
+    return {
+        "{domain}": Path(tmp, "domain.pddl"),
+        "{problem}": Path(tmp, "problem.pddl"),
+        "{plan}": Path(tmp, "plan"),
+    }
+
+
+def _command_template(engine: Any) -> tuple[str, ...] | None:
+    """The engine's command line with ``{domain}``/``{problem}``/``{plan}`` for the files.
+
+    ``None`` when the engine is not a ``PDDLPlanner`` or its command does not simply contain
+    the file names it is given (then every call goes through unified-planning).
+    """
+    from unified_planning.engines import PDDLPlanner
+
+    if not isinstance(engine, PDDLPlanner):
+        return None
+    template = tuple(str(a) for a in engine._get_cmd("{domain}", "{problem}", "{plan}"))
+    probe = _file_names(os.path.join(tempfile.gettempdir(), "envlex-probe"))
+    real = [str(a) for a in engine._get_cmd(*(str(probe[k]) for k in probe))]
+    if [_fill(a, probe) for a in template] != real:
+        return None
+    return template
+
+
+def _memo_path(memo_dir: Path, identity: str, package: str) -> Path:
+    """Where the command of this planner, interpreter and installed versions is remembered."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    def _version(dist: str) -> str:
+        try:
+            return version(dist)
+        except PackageNotFoundError:
+            return "?"
+
+    key = json.dumps(
+        [identity, sys.executable, _version("unified-planning"), _version(package)]
+    )
+    digest = hashlib.sha256(key.encode("utf-8")).hexdigest()[:16]
+    return memo_dir / f"{identity.split(':', 1)[0]}-{digest}.json"
+
+
+def _load_command_memo(path: Path) -> tuple[str, ...] | None:
+    """A remembered command whose programs still exist, else ``None`` (rebuilt by the caller)."""
+    try:
+        argv = json.loads(path.read_text(encoding="utf-8"))["argv"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not isinstance(argv, list) or not argv or not all(isinstance(a, str) for a in argv):
+        return None
+    # The interpreter and the driver script: absolute paths that a reinstall may remove.
+    if not all(os.path.exists(a) for a in argv if os.path.isabs(a) and "{" not in a):
+        return None
+    return tuple(argv)
+
+
+def _store_command_memo(path: Path, argv: Sequence[str]) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump({"argv": list(argv)}, fh)
+        os.replace(tmp, path)
+    except OSError:  # a read-only cache only costs the next process the engine's import
+        pass
+
+
 class UPPlanner:
-    """A unified-planning engine obtained by name from ``OneshotPlanner``."""
+    """A unified-planning engine obtained by name from ``OneshotPlanner``.
+
+    With ``memo_dir`` (the plan cache's ``engines/`` folder) the engine's command line is
+    remembered on disk once the factory has built the engine, keyed by the planner's options,
+    the interpreter and the installed versions of unified-planning and the engine package.
+    A later process that finds it runs the planner without importing unified-planning (about
+    a second of start-up, most of it scipy.stats through ConfigSpace) unless a call needs the
+    engine to classify an exit code other than "0 with a plan".
+    """
 
     def __init__(
         self,
@@ -239,6 +335,7 @@ class UPPlanner:
         params: Mapping[str, Any] | None = None,
         timeout: float = DEFAULT_TIMEOUT,
         mode: str = "direct",
+        memo_dir: str | Path | None = None,
     ) -> None:
         if name not in _UP_ENGINES:
             raise InputError(f"unknown unified-planning planner {name!r}")
@@ -256,37 +353,40 @@ class UPPlanner:
                 "install one, e.g. `apt-get install default-jre-headless`, or choose another "
                 "planner (--planner fast-downward)"
             )
-        import unified_planning.shortcuts as up
-        from unified_planning.exceptions import UPException
-
-        up.get_environment().credits_stream = None  # no credits banner on every process
-        try:
-            self._engine = up.OneshotPlanner(name=engine_name, params=dict(params or {}))
-        except UPException as exc:
-            raise PlannerUnavailable(
-                f"planner {name!r}: unified-planning cannot create engine {engine_name!r} "
-                f"({type(exc).__name__}: {exc}); reinstall it with `pip install {package}`"
-            ) from None
-        except TypeError as exc:  # an unknown engine parameter in [planner.params]
-            raise InputError(
-                f"planner {name!r}: bad parameters {dict(params or {})}: {exc}"
-            ) from None
         self.name = name
         self.timeout = float(timeout)
         self.mode = mode
-        self.identity = name + ":" + json.dumps(dict(params or {}), sort_keys=True)
+        self.params = dict(params or {})
+        self.identity = name + ":" + json.dumps(self.params, sort_keys=True)
+        self._engine_obj: Any = None
+        #: The engine's argv with ``{domain}``, ``{problem}``, ``{plan}`` (direct mode only).
+        self.command: tuple[str, ...] | None = None
+        memo = _memo_path(Path(memo_dir), self.identity, package) if memo_dir else None
+        if mode == "direct" and memo is not None:
+            self.command = _load_command_memo(memo)
+        if self.command is None:
+            engine = self._engine  # build it now: unknown parameters fail here, not mid-run
+            if mode == "direct":
+                self.command = _command_template(engine)
+                if self.command is not None and memo is not None:
+                    _store_command_memo(memo, self.command)
 
     def __repr__(self) -> str:
         return f"UPPlanner({self.name!r}, mode={self.mode!r}, timeout={self.timeout})"
 
+    @property
+    def _engine(self) -> Any:
+        """The unified-planning engine, built by the factory on first use."""
+        if self._engine_obj is None:
+            self._engine_obj = _make_engine(self.name, self.params)
+        return self._engine_obj
+
     def solve(self, domain: str, problem: str, timeout: float | None = None) -> PlanResult:
         """Plan ``problem`` in ``domain`` (PDDL text) within ``timeout`` seconds."""
-        from unified_planning.engines import PDDLPlanner
-
         limit = self.timeout if timeout is None else float(timeout)
         start, cpu = time.perf_counter(), children_cpu_seconds()
         try:
-            if self.mode == "direct" and isinstance(self._engine, PDDLPlanner):
+            if self.command is not None:
                 status, steps, msg = self._solve_direct(domain, problem, limit)
             else:
                 status, steps, msg = self._solve_up(domain, problem, limit)
@@ -308,20 +408,27 @@ class UPPlanner:
     def _solve_direct(
         self, domain: str, problem: str, limit: float
     ) -> tuple[PlanStatus, tuple[Step, ...], str]:
+        assert self.command is not None
         with tempfile.TemporaryDirectory(prefix="envlex-plan-") as tmp:
-            d, p, plan = Path(tmp, "domain.pddl"), Path(tmp, "problem.pddl"), Path(tmp, "plan")
-            d.write_text(domain, encoding="utf-8")
-            p.write_text(problem, encoding="utf-8")
-            argv = [str(a) for a in self._engine._get_cmd(str(d), str(p), str(plan))]
-            run = _run(argv, tmp, limit)
-            text = _read_plan_file(plan)
+            paths = _file_names(tmp)
+            paths["{domain}"].write_text(domain, encoding="utf-8")
+            paths["{problem}"].write_text(problem, encoding="utf-8")
+            run = _run([_fill(a, paths) for a in self.command], tmp, limit)
+            text = _read_plan_file(paths["{plan}"])
         if run.timed_out:
             return PlanStatus.TIMEOUT, (), ""
-        try:
-            up_status = self._engine._result_status(_NO_METRICS, text, run.returncode, [])
-            status = _up_status_map().get(up_status, PlanStatus.ERROR)
-        except Exception:  # noqa: BLE001 -- classification is best effort; fall back below
-            up_status, status = None, PlanStatus.SOLVED if text is not None else PlanStatus.ERROR
+        if run.returncode == 0 and text is not None:
+            # Every engine's classification of this case (checked in the tests): solved.
+            status, up_status = PlanStatus.SOLVED, None
+        else:
+            try:
+                up_status = self._engine._result_status(_NO_METRICS, text, run.returncode, [])
+                status = _up_status_map().get(up_status, PlanStatus.ERROR)
+            except PlannerUnavailable:
+                raise
+            except Exception:  # noqa: BLE001 -- classification is best effort
+                up_status = None
+                status = PlanStatus.SOLVED if text is not None else PlanStatus.ERROR
         if status is PlanStatus.SOLVED:
             if text is None:
                 return PlanStatus.ERROR, (), f"exit code {run.returncode} but no plan file"
@@ -420,11 +527,7 @@ class CommandPlanner:
         limit = self.timeout if timeout is None else float(timeout)
         start = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="envlex-plan-") as tmp:
-            paths = {
-                "{domain}": Path(tmp, "domain.pddl"),
-                "{problem}": Path(tmp, "problem.pddl"),
-                "{plan}": Path(tmp, "plan"),
-            }
+            paths = _file_names(tmp)
             paths["{domain}"].write_text(domain, encoding="utf-8")
             paths["{problem}"].write_text(problem, encoding="utf-8")
             argv = [_fill(a, paths) for a in self.argv]
@@ -620,7 +723,14 @@ def make_planner(
         )
     elif name in _UP_ENGINES:
         params = (cfg.get("params") or {}).get(name) or {}
-        planner = UPPlanner(name, params, timeout, str(cfg.get("mode", "direct")))
+        cache_dir = cfg.get("cache_dir") if cache else None
+        planner = UPPlanner(
+            name,
+            params,
+            timeout,
+            str(cfg.get("mode", "direct")),
+            memo_dir=Path(cache_dir, "engines") if cache_dir else None,
+        )
     else:
         raise InputError(f"unknown planner {name!r}; known planners: {', '.join(PLANNERS)}")
     if not cache:

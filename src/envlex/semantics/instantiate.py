@@ -414,12 +414,26 @@ def instantiate(
             valid = _valid_forms(entry, _restrict(domains, entry, env, rho, k, limit), env, states)
     else:
         valid = _valid_forms(entry, domains, env, states)
-    scored = [(float(score(form)), str(form), form) for form in valid]
+    scored = [(float(score(form)), form) for form in valid]
     STATS["explored"] += len(scored)
     if not scored:
         STATS["empty"] += 1
-    scored.sort(key=lambda t: (-t[0], t[1]))
-    return InstantiationResult([f for _, _, f in scored[:keep]], approximated, len(scored), space)
+    return InstantiationResult(_best_first(scored, keep), approximated, len(scored), space)
+
+
+def _best_first(scored: list[tuple[float, LogicalForm]], keep: int) -> list[LogicalForm]:
+    """The ``keep`` best forms by score, ties broken by the form's text.
+
+    Only forms scoring at least the ``keep``-th best can be kept, so only they are turned
+    into text (formatting every explored form cost more than scoring it).
+    """
+    if keep <= 0 or not scored:
+        return []
+    scored = sorted(scored, key=lambda t: -t[0])
+    cutoff = scored[min(keep, len(scored)) - 1][0]
+    top = [t for t in scored if t[0] >= cutoff]
+    top.sort(key=lambda t: (-t[0], str(t[1])))
+    return [f for _, f in top[:keep]]
 
 
 def instantiate_all(

@@ -14,7 +14,7 @@ import math
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 from envlex.world.environment import ROBOT, Atom, Literal
 
@@ -37,14 +37,23 @@ def _object_positions(a: Atom) -> range:
     return range(1) if a.pred == "state" else range(len(a.args))
 
 
+@lru_cache(maxsize=1 << 18)
+def _literal(pred: str, args: tuple[str, ...], positive: bool) -> Literal:
+    # One object per distinct literal: instantiation grounds the same literals thousands of
+    # times, and identical keys make the feature memos' lookups cheap.
+    return Literal(Atom(pred, args), positive)
+
+
 def substitute(lits: Iterable[Literal], mapping: Mapping[str, str]) -> frozenset[Literal]:
     """Replace arguments by ``mapping`` (variables by objects, or objects by variables)."""
     out = set()
     for lit in lits:
-        args = list(lit.atom.args)
-        for i in _object_positions(lit.atom):
-            args[i] = mapping.get(args[i], args[i])
-        out.add(Literal(Atom(lit.atom.pred, tuple(args)), lit.positive))
+        a = lit.atom
+        if a.pred == "state":  # a state atom's second argument is a state name, kept
+            args = (mapping.get(a.args[0], a.args[0]), *a.args[1:])
+        else:
+            args = tuple(mapping.get(x, x) for x in a.args)
+        out.add(_literal(a.pred, args, lit.positive))
     return frozenset(out)
 
 

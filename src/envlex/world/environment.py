@@ -10,7 +10,8 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
+from typing import Any
 
 #: The fluent predicates: the only atoms that change, are compared and appear in goals.
 FLUENTS: tuple[str, ...] = ("state", "Near", "Grasping", "On", "In")
@@ -42,6 +43,25 @@ class Atom:
 
     pred: str
     args: tuple[str, ...]
+    # Atoms live in large sets and dict keys during search: hash them once.
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash((self.pred, self.args)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        if self is other:
+            return True
+        if other.__class__ is not Atom:
+            return NotImplemented
+        return self._hash == other._hash and self.pred == other.pred and self.args == other.args
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # String hashes differ between processes: rebuild rather than copy ``_hash``.
+        return (Atom, (self.pred, self.args))
 
     def __str__(self) -> str:
         return "(" + " ".join((self.pred, *self.args)) + ")"
@@ -71,6 +91,27 @@ class Literal:
 
     atom: Atom
     positive: bool = True
+    _hash: int = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_hash", hash((self.atom, self.positive)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        if self is other:
+            return True
+        if other.__class__ is not Literal:
+            return NotImplemented
+        return (
+            self._hash == other._hash
+            and self.positive == other.positive
+            and self.atom == other.atom
+        )
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Literal, (self.atom, self.positive))
 
     def __str__(self) -> str:
         return str(self.atom) if self.positive else f"!{self.atom}"
@@ -82,6 +123,7 @@ class Literal:
         return (self.atom in atoms) == self.positive
 
 
+@lru_cache(maxsize=1 << 16)
 def category_of(name: str) -> str:
     """Category of a name: ``Mug_1`` → ``Mug``, ``Tv_1PowerButton`` → ``TvPowerButton``."""
     return re.sub(r"_\d+", "", name)
