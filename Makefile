@@ -30,7 +30,9 @@ eval: setup
 demo: setup
 	$(BIN)/envlex demo
 
+# Byte-compiled first, as an installed package is: the timings are of envlex, not of compiling it.
 bench: setup
+	$(BIN)/python -m compileall -q src
 	$(BIN)/python -m envlex.bench
 
 lint: setup

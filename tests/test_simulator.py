@@ -144,3 +144,23 @@ def test_agrees_with_unified_planning_on_random_sequences(corpus) -> None:
                     state = up_sim.apply(state, schema, args)
                 env = mine.env
                 assert _up_state_atoms(problem, state, nm) == env.atoms, act
+
+
+def test_parsed_domain_is_cached_and_reparsed_when_the_file_changes(tmp_path) -> None:
+    import pddl
+
+    from envlex.config import DOMAIN_FILE
+    from envlex.world.simulator import parse_domain
+
+    cache = tmp_path / "cache"
+    first = parse_domain(DOMAIN_FILE, cache)
+    (pickled,) = cache.glob("*.pickle")
+    assert parse_domain(DOMAIN_FILE, cache) == first == pddl.parse_domain(str(DOMAIN_FILE))
+    pickled.write_bytes(b"damaged")
+    assert parse_domain(DOMAIN_FILE, cache) == first  # parsed again and stored again
+    assert pickled.read_bytes() != b"damaged"
+    edited = tmp_path / "household.pddl"
+    edited.write_text(DOMAIN_FILE.read_text().replace("(:action moveto", "(:action walkto"))
+    names = {str(a.name) for a in parse_domain(edited, cache).actions}
+    assert "walkto" in names and "moveto" not in names
+    assert len(list(cache.glob("*.pickle"))) == 2

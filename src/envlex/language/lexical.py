@@ -162,6 +162,14 @@ def wordnet() -> Any:
         def map_wn(self, version: str = "wordnet") -> None:
             return None
 
+        # nltk rereads data.adj's licence for the version on every similarity it computes
+        # (``Synset._needs_root``); the files do not change while we run.
+        def get_version(self) -> str:
+            version = self.__dict__.get("_envlex_version")
+            if version is None:
+                version = self.__dict__["_envlex_version"] = super().get_version()
+            return version
+
         # nltk scans data.adj for satellite synsets at start-up; ask per offset instead.
         def _scan_satellites(self) -> None:
             self.satellite_offsets = None

@@ -52,7 +52,7 @@ def substitute(lits: Iterable[Literal], mapping: Mapping[str, str]) -> frozenset
         if a.pred == "state":  # a state atom's second argument is a state name, kept
             args = (mapping.get(a.args[0], a.args[0]), *a.args[1:])
         else:
-            args = tuple(mapping.get(x, x) for x in a.args)
+            args = tuple([mapping.get(x, x) for x in a.args])
         out.add(_literal(a.pred, args, lit.positive))
     return frozenset(out)
 

@@ -11,11 +11,16 @@ before the action, deletes are applied before adds.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import os
+import pickle
 import re
+import tempfile
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import pddl
@@ -96,11 +101,46 @@ def _operands(f: Any) -> Sequence[Any]:
     return f.operands if isinstance(f, And | Or) else ()
 
 
+def parse_domain(path: Path, cache_dir: str | Path | None = None) -> Any:
+    """The ``pddl`` package's parse of the domain file, kept pickled in ``cache_dir``.
+
+    Parsing the household domain takes 0.2 s of every ``envlex run``; the pickle loads in a
+    millisecond. The key hashes the file's text and the ``pddl`` version, so an edit or an
+    upgrade parses afresh; an unreadable pickle is parsed again and replaced.
+    """
+    if cache_dir is None:
+        return pddl.parse_domain(str(path))
+    from importlib.metadata import version
+
+    text = path.read_text(encoding="utf-8")
+
+    key = hashlib.sha256(f"{version('pddl')}\0{text}".encode()).hexdigest()[:20]
+    cached = Path(cache_dir, f"{path.stem}-{key}.pickle")
+    try:
+        return pickle.loads(cached.read_bytes())
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+        pass
+    domain = pddl.parse_domain(str(path))
+    try:
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=cached.parent, prefix=".tmp-")
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump(domain, fh)
+        os.replace(tmp, cached)
+    except OSError:  # a read-only cache only costs the next process the parse
+        pass
+    return domain
+
+
+#: Where parsed domains are kept (relative to the working directory, like the plan cache).
+DOMAIN_CACHE = ".cache/domain"
+
+
 class Simulator:
     """Executes the household domain (parsed once) on VEIL environments."""
 
-    def __init__(self, domain_file: str | None = None) -> None:
-        self.domain = pddl.parse_domain(str(domain_file or DOMAIN_FILE))
+    def __init__(self, domain_file: str | None = None, cache_dir: str | Path | None = None) -> None:
+        self.domain = parse_domain(Path(domain_file or DOMAIN_FILE), cache_dir)
         self.schemas = {str(a.name): a for a in self.domain.actions}
         self._parents = {str(k): (str(v) if v else None) for k, v in self.domain.types.items()}
         self.fluents = frozenset(self._effect_predicates())
@@ -450,5 +490,5 @@ def _ground_text(f: Any, b: Mapping[str, str]) -> str:
 
 @lru_cache(maxsize=1)
 def default_simulator() -> Simulator:
-    """The shared simulator instance (the domain is parsed once per process)."""
-    return Simulator()
+    """The shared simulator instance (the domain is parsed once, then read from the cache)."""
+    return Simulator(cache_dir=DOMAIN_CACHE)
