@@ -169,3 +169,26 @@ def test_probability_features_ignore_literal_order_and_memo() -> None:
     expected = [statistics.fmean(c) for c in zip(*singles, strict=True)]
     expected += [statistics.fmean(c) for c in zip(*pairs, strict=True)]
     assert np.allclose(plain, expected) and any(v > 0 for v in plain)
+
+
+def test_anchor_similarity_counts_an_object_the_text_names() -> None:
+    """An entry anchored to a cup, instantiated with the mug the text asks for: the text's
+    support (ρ = 1 for "mug") makes up for the other category; an undescribed mug gets only
+    the affordance credit."""
+    env = kitchen()
+    st = stats()
+    anchored = form("(On Mug_1 Table_1)", anchoring=(("?v0", "Cup_1"), ("?v1", "Table_1")))
+    named = ClauseContext(
+        Clause("put", (Description.from_text("mug"), Description.from_text("table"))),
+        env, FakeGrounder(), None, "put",
+    )
+    unnamed = ClauseContext(
+        Clause("put", (Description.from_text("it"), Description.from_text("table"))),
+        env, FakeGrounder(), None, "put",
+    )
+    a_named = features(anchored, named, st)[INDEX["anchor_similarity"]]
+    a_unnamed = features(anchored, unnamed, st)[INDEX["anchor_similarity"]]
+    assert a_named == 1.0
+    assert 0.5 < a_unnamed < 1.0  # the table matches, the mug gets half of the affordance share
+    unanchored = form("(On Mug_1 Table_1)")
+    assert features(unanchored, named, st)[INDEX["anchor_similarity"]] == 0.0
