@@ -35,7 +35,8 @@ def _import_nltk() -> None:
         for name in [m for m in sys.modules if m == "nltk" or m.startswith("nltk.")]:
             del sys.modules[name]
     finally:
-        del sys.modules["scipy.stats"]
+        if sys.modules.get("scipy.stats", False) is None:
+            del sys.modules["scipy.stats"]
 
 
 _import_nltk()
