@@ -393,16 +393,12 @@ def bench_run(ctx: BenchContext) -> None:
     """
     import os
     import random
-    import resource
     import shutil
     import subprocess
 
-    def _children_cpu() -> float:
-        r = resource.getrusage(resource.RUSAGE_CHILDREN)
-        return r.ru_utime + r.ru_stime
-
     from envlex.cli.train_cmd import train_stored
     from envlex.model.store import save_model
+    from envlex.planning.planners import children_cpu_seconds
     from envlex.world.veil import load_corpus
 
     corpus = load_corpus()
@@ -426,11 +422,11 @@ def bench_run(ctx: BenchContext) -> None:
             argv = [sys.executable, "-m", "envlex", "--config", str(cfg), "run"]
             argv += ["--example", str(ex_id), "--model", str(model), "--json"]
             argv += ["--parser", ctx.option("parser")]
-            start, cpu0 = time.perf_counter(), _children_cpu()
+            start, cpu0 = time.perf_counter(), children_cpu_seconds()
             res = subprocess.run(argv, capture_output=True, text=True, env=dict(os.environ))
             walls[kind].append(time.perf_counter() - start)
             # CPU seconds too: on a shared machine they predict an idle machine's wall time.
-            cpus.setdefault(kind, []).append(_children_cpu() - cpu0)
+            cpus.setdefault(kind, []).append(children_cpu_seconds() - cpu0)
             if res.returncode not in (0, 3):
                 raise InputError(f"envlex run --example {ex_id} failed: {res.stderr[-300:]}")
             if res.returncode == 0:

@@ -20,8 +20,6 @@ with a message saying what to do (retrain with ``envlex train``).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -29,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from envlex.errors import FormatError, InputError, read_json_file
+from envlex.files import write_atomic
 
 FORMAT = "envlex-model"
 VERSION = 1
@@ -95,12 +94,7 @@ def save_model(
     doc = model_document(model, grounder, trained_on)
     text = json.dumps(doc, indent=1, sort_keys=False) + "\n"
     try:
-        if path.parent != Path(""):
-            path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent or Path("."), prefix=".tmp-", suffix=".json")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        write_atomic(path, text)
     except OSError as exc:
         raise InputError(f"{path}: cannot write the model: {exc.strerror}") from None
     return path

@@ -457,8 +457,7 @@ def train_cached(
     comp = comp_factory(grounder)
     model = train_model(fit, corpus.examples(tune_ids), comp, config.get("model", {}), progress)
     if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"model": model.to_json(), "grounder": grounder.to_json()}))
-        tmp.replace(path)
+        from envlex.files import write_atomic
+
+        write_atomic(path, json.dumps({"model": model.to_json(), "grounder": grounder.to_json()}))
     return model, grounder

@@ -41,6 +41,7 @@ from types import SimpleNamespace
 from typing import Any, Protocol, runtime_checkable
 
 from envlex.errors import InputError, PlannerUnavailable
+from envlex.files import write_atomic
 
 
 class PlanStatus(enum.Enum):
@@ -276,7 +277,7 @@ def _command_template(engine: Any) -> tuple[str, ...] | None:
     return template
 
 
-def _memo_path(memo_dir: Path, identity: str, package: str) -> Path:
+def _memo_path(memo_dir: Path, name: str, identity: str, package: str) -> Path:
     """Where the command of this planner, interpreter and installed versions is remembered."""
     from importlib.metadata import PackageNotFoundError, version
 
@@ -290,7 +291,7 @@ def _memo_path(memo_dir: Path, identity: str, package: str) -> Path:
         [identity, sys.executable, _version("unified-planning"), _version(package)]
     )
     digest = hashlib.sha256(key.encode("utf-8")).hexdigest()[:16]
-    return memo_dir / f"{identity.split(':', 1)[0]}-{digest}.json"
+    return memo_dir / f"{name}-{digest}.json"
 
 
 def _load_command_memo(path: Path) -> tuple[str, ...] | None:
@@ -309,11 +310,7 @@ def _load_command_memo(path: Path) -> tuple[str, ...] | None:
 
 def _store_command_memo(path: Path, argv: Sequence[str]) -> None:
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump({"argv": list(argv)}, fh)
-        os.replace(tmp, path)
+        write_atomic(path, json.dumps({"argv": list(argv)}))
     except OSError:  # a read-only cache only costs the next process the engine's import
         pass
 
@@ -361,7 +358,7 @@ class UPPlanner:
         self._engine_obj: Any = None
         #: The engine's argv with ``{domain}``, ``{problem}``, ``{plan}`` (direct mode only).
         self.command: tuple[str, ...] | None = None
-        memo = _memo_path(Path(memo_dir), self.identity, package) if memo_dir else None
+        memo = _memo_path(Path(memo_dir), name, self.identity, package) if memo_dir else None
         if mode == "direct" and memo is not None:
             self.command = _load_command_memo(memo)
         if self.command is None:
@@ -669,11 +666,7 @@ def _store_entry(path: Path, result: PlanResult) -> None:
         "message": result.message,
     }
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(data, fh)
-        os.replace(tmp, path)
+        write_atomic(path, json.dumps(data))
     except OSError as exc:  # a read-only or full disk must not stop planning
         print(
             f"envlex: warning: cannot write plan cache {path.parent}: {exc.strerror}",

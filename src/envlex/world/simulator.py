@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-import os
 import pickle
 import re
-import tempfile
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -30,6 +28,7 @@ from pddl.logic.predicates import EqualTo, Predicate
 from pddl.logic.terms import Variable
 
 from envlex.config import DOMAIN_FILE
+from envlex.files import write_atomic
 from envlex.planning.pddl import Naming, ground_action, naming, typed_objects
 from envlex.world.action import ACTION_NAMES, KEEP_RELATIONS, Action
 from envlex.world.environment import ROBOT, Environment
@@ -113,7 +112,6 @@ def parse_domain(path: Path, cache_dir: str | Path | None = None) -> Any:
     from importlib.metadata import version
 
     text = path.read_text(encoding="utf-8")
-
     key = hashlib.sha256(f"{version('pddl')}\0{text}".encode()).hexdigest()[:20]
     cached = Path(cache_dir, f"{path.stem}-{key}.pickle")
     try:
@@ -122,11 +120,7 @@ def parse_domain(path: Path, cache_dir: str | Path | None = None) -> Any:
         pass
     domain = pddl.parse_domain(str(path))
     try:
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=cached.parent, prefix=".tmp-")
-        with os.fdopen(fd, "wb") as fh:
-            pickle.dump(domain, fh)
-        os.replace(tmp, cached)
+        write_atomic(cached, pickle.dumps(domain))
     except OSError:  # a read-only cache only costs the next process the parse
         pass
     return domain
