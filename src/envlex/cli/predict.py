@@ -98,12 +98,15 @@ def _text_input(ex: Any) -> Any:
 
 
 def _scores(ex: Any, pred: Any, simulator: Any) -> dict[str, float]:
+    """IED and END as ``make eval`` scores them: END against the *simulated* demonstration
+    (the demonstrated actions run by the same simulator), not the recorded final state."""
     from envlex.evaluation.metrics import end, ied
 
     final = simulator.run(ex.demo.initial, pred.actions).env
+    gold_final = simulator.run(ex.demo.initial, ex.demo.actions).env
     return {
         "ied": 100 * ied(pred.actions, ex.demo.actions),
-        "end": 100 * end(ex.demo.initial, final, ex.demo.final),
+        "end": 100 * end(ex.demo.initial, final, gold_final),
     }
 
 

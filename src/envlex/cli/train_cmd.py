@@ -68,12 +68,13 @@ def components_factory(planner: Any = None, simulator: Any = None) -> Callable[[
     return make
 
 
-def cache_path(config: dict[str, Any], cache_dir: str) -> Path:
+def cache_path(corpus: Any, config: dict[str, Any], cache_dir: str) -> Path:
     """The file :func:`envlex.model.train.load_or_train` reads and writes for ``config``."""
-    from envlex.model.train import model_key
+    from envlex.model.train import model_path
 
-    seed = int(config.get("seed", 13))
-    return Path(cache_dir) / f"model-{model_key(config, seed)}.json"
+    path = model_path(corpus, config, cache_dir)
+    assert path is not None
+    return path
 
 
 def demo_cache_dir() -> str:
@@ -102,7 +103,7 @@ def train_stored(
     from envlex.model.train import load_or_train
 
     cache_dir = demo_cache_dir() if trained_on.get("corpus") == "demo" else CORPUS_CACHE
-    cached = cache and cache_path(config, cache_dir).is_file()
+    cached = cache and cache_path(corpus, config, cache_dir).is_file()
     model, grounder = load_or_train(
         corpus,
         config,

@@ -37,11 +37,12 @@ def load_or_train_dev(
     corpus: Any, config: dict[str, Any], comp_factory: Any, cache_dir: str | None, progress: bool
 ) -> tuple[Any, Any, tuple[int, ...]]:
     """The dev model (trained on the reduced fit part), its grounder and the dev ids."""
-    from envlex.model.train import model_key, train_cached
+    from envlex.model.train import corpus_split, model_key, train_cached
 
     seed = int(config.get("seed", 13))
     fit, dev, tune = dev_split(corpus.train_ids, seed)
-    key = model_key(config, seed, grounder_name=f"dev{DEV_FRACTION}")
+    split = corpus_split(fit, tune, corpus.test_ids)
+    key = model_key(config, seed, grounder_name=f"dev{DEV_FRACTION}", split=split)
     path = Path(cache_dir) / f"dev-{key}.json" if cache_dir else None
     model, grounder = train_cached(corpus, fit, tune, config, comp_factory, path, progress)
     return model, grounder, dev

@@ -83,8 +83,8 @@ class TrainConfig:
     # is step = 0.005 on the average.
     step: float | str = "auto"
     folds: int = 2
-    # "closest", "exact", "soft" (see build_instances) or "auto": the mode of GOLD_MODES
-    # whose held-out score (as for step = "auto") is highest
+    # "closest", "exact", "soft", "outcome" (see build_instances) or "auto": the mode of
+    # GOLD_MODES whose held-out score (as for step = "auto") is highest
     gold: str = "closest"
 
     @classmethod
@@ -170,6 +170,8 @@ def build_instances(
     ``gold="exact"``: the gold z is the demonstrated postcondition (joining the candidates
     when none of them grounds to it). ``gold="closest"``: when no candidate is exact, the
     candidates with the highest Jaccard index against the demonstration (if above 0) are gold.
+    ``gold="outcome"``: the closest candidates are planned and the one whose simulated
+    outcome is closest to the demonstrated segment's is gold (:func:`outcome_gold`).
     """
     from envlex.evaluation.metrics import jaccard
     from envlex.semantics.lexicon import training_instances, verb_key
@@ -181,6 +183,7 @@ def build_instances(
         "gold_in_candidates": 0,
         "candidates": 0,
         "best_jaccard_sum": 0.0,
+        "outcome_gold": 0,
         "groups": [],
     }
     examples = list(tune_examples)
@@ -216,10 +219,19 @@ def build_instances(
             forms = [(c.form, c.source) for c in ranked]
             quality = [jaccard(f.postcondition, t.postcondition) for f, _ in forms]
             best = max(quality, default=0.0)
+            outcome = (
+                outcome_gold(t, forms, quality, comp, cfg)
+                if gold == "outcome" and best > 0.0
+                else None
+            )
             if best == 1.0:
                 info["gold_in_candidates"] += 1
+            if outcome is not None:
+                info["outcome_gold"] += 1
+                gold_mask = outcome
+            elif best == 1.0:
                 gold_mask = [q == 1.0 for q in quality]
-            elif gold == "closest" and best > 0.0:
+            elif gold in ("closest", "outcome") and best > 0.0:
                 # the candidates nearest the demonstration stand in for it
                 gold_mask = [q == best for q in quality]
             else:
@@ -249,6 +261,46 @@ def build_instances(
             info["candidates"] += len(forms)
             info["groups"].append(ex.id)
     return out, info
+
+
+#: Candidates planned per tuning clause by ``gold = "outcome"`` (the closest by Jaccard).
+OUTCOME_CANDIDATES = 3
+
+
+def outcome_gold(
+    inst: Any,
+    forms: Sequence[tuple[Any, str]],
+    quality: Sequence[float],
+    comp: Components,
+    cfg: InferenceConfig,
+) -> list[bool] | None:
+    """Gold mask of ``gold = "outcome"``: among the :data:`OUTCOME_CANDIDATES` candidates
+    closest to the demonstrated postcondition, the ones whose *planned and simulated* outcome
+    is closest to the demonstrated segment's (Jaccard of the atoms each changes, as END
+    counts them; ties by postcondition Jaccard). What is scored is what inference would
+    execute: the planner's plan, shaped as inference shapes it. ``None`` without a planner or
+    when no such candidate can be planned.
+    """
+    from envlex.model.execute import shaped_plan
+
+    def jaccard(a: frozenset, b: frozenset) -> float:
+        return len(a & b) / len(a | b) if a | b else 1.0
+
+    if comp.planner is None:
+        return None
+    order = sorted(
+        (k for k, q in enumerate(quality) if q > 0.0), key=lambda k: (-quality[k], k)
+    )[:OUTCOME_CANDIDATES]
+    demo = inst.before.changed(comp.simulator.run(inst.before, inst.actions).env)
+    scored: dict[int, tuple[float, float]] = {}
+    for k in order:
+        done = shaped_plan(inst.before, forms[k][0].postcondition, comp, cfg)
+        if done.solved:
+            scored[k] = (jaccard(inst.before.changed(done.env), demo), quality[k])
+    if not scored:
+        return None
+    top = max(scored.values())
+    return [scored.get(k) == top for k in range(len(forms))]
 
 
 def _gctx(comp: Components, recent: tuple[str, ...]) -> Any:
@@ -286,7 +338,7 @@ def train_model(
     lexicon = induce_lexicon(instances)
     stats = FeatureStats.from_examples(list(fit_examples))
     modes = GOLD_MODES if tcfg.gold == "auto" else (tcfg.gold,)
-    base = "exact" if modes == ("exact",) else "closest"
+    base = {("exact",): "exact", ("outcome",): "outcome"}.get(modes, "closest")
     pl, info = build_instances(tune_examples, lexicon, stats, comp, icfg, progress, base)
     groups = info.pop("groups")
     steps = STEP_CANDIDATES if tcfg.step == "auto" else (float(tcfg.step),)
@@ -328,7 +380,7 @@ def _with_gold(instances: Sequence[crf.PLInstance], mode: str) -> list[crf.PLIns
     """The instances (built with ``gold="closest"``) under gold mode ``mode``."""
     from dataclasses import replace
 
-    if mode in ("closest", "exact"):
+    if mode in ("closest", "exact", "outcome"):
         return list(instances)
     if mode == "soft":
         return [
@@ -389,8 +441,25 @@ def _code_digest() -> str:
     return h.hexdigest()
 
 
-def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str:
-    """A short hash of everything a trained model depends on (for the on-disk cache)."""
+def corpus_split(
+    fit_ids: Sequence[int], tune_ids: Sequence[int], test_ids: Sequence[int] = ()
+) -> dict[str, list[int]]:
+    """The corpus split a model is trained on, as stored in its ``meta`` and its cache key."""
+    return {
+        "fit": sorted(int(i) for i in fit_ids),
+        "tune": sorted(int(i) for i in tune_ids),
+        "test": sorted(int(i) for i in test_ids),
+    }
+
+
+def model_key(
+    config: dict[str, Any],
+    seed: int,
+    grounder_name: str = "",
+    split: dict[str, list[int]] | None = None,
+) -> str:
+    """A short hash of everything a trained model depends on (for the on-disk cache),
+    the corpus split (fit, tune and test ids) included."""
     table = {k: v for k, v in config.get("model", {}).items() if k not in INFERENCE_ONLY}
     inference = {
         k: v
@@ -405,6 +474,7 @@ def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str
             "train": asdict(TrainConfig.from_config(config.get("model", {}))),
             "seed": seed,
             "grounder": grounder_name,
+            "split": split,
             "code": _code_digest(),
         },
         sort_keys=True,
@@ -429,8 +499,20 @@ def load_or_train(
 
     seed = int(config.get("seed", 13))
     fit_ids, tune_ids = tuning_split(corpus.train_ids, seed)
-    path = Path(cache_dir) / f"model-{model_key(config, seed)}.json" if cache_dir else None
+    path = model_path(corpus, config, cache_dir)
     return train_cached(corpus, fit_ids, tune_ids, config, comp_factory, path, progress)
+
+
+def model_path(corpus: Any, config: dict[str, Any], cache_dir: str | Path | None) -> Path | None:
+    """The cache file :func:`load_or_train` reads and writes (``None`` without a cache)."""
+    from envlex.world.veil import tuning_split
+
+    if not cache_dir:
+        return None
+    seed = int(config.get("seed", 13))
+    fit_ids, tune_ids = tuning_split(corpus.train_ids, seed)
+    split = corpus_split(fit_ids, tune_ids, getattr(corpus, "test_ids", ()))
+    return Path(cache_dir) / f"model-{model_key(config, seed, split=split)}.json"
 
 
 def train_cached(
@@ -443,19 +525,26 @@ def train_cached(
     progress: bool = False,
 ) -> tuple[Model, Any]:
     """Train on ``fit_ids`` (lexicon, statistics, grounder) and ``tune_ids`` (CRF), reading
-    the model from ``path`` when a valid copy is there and writing it there otherwise."""
+    the model from ``path`` when a valid copy is there and writing it there otherwise.
+
+    A cached model trained on another corpus split (its stored fit, tune or test ids differ
+    from these) is retrained, not reused."""
     from envlex.language.grounding import Grounder
 
+    split = corpus_split(fit_ids, tune_ids, getattr(corpus, "test_ids", ()))
     if path is not None and path.is_file():
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
-            return Model.from_json(data["model"]), Grounder.from_json(data["grounder"])
+            model = Model.from_json(data["model"])
+            if model.meta.get("split") == split:
+                return model, Grounder.from_json(data["grounder"])
         except (OSError, ValueError, KeyError, TypeError):
             pass  # a stale or damaged cache file is rebuilt
     fit = corpus.examples(fit_ids)
     grounder = Grounder.fit(fit, seed=int(config.get("seed", 13)))
     comp = comp_factory(grounder)
     model = train_model(fit, corpus.examples(tune_ids), comp, config.get("model", {}), progress)
+    model.meta["split"] = split
     if path is not None:
         from envlex.files import write_atomic
 
