@@ -145,6 +145,7 @@ def test_paper_figures_in_table_order() -> None:
         ("Full model", "22.3", "28.8"),
         ("Full model without environment features", "16.0", "16.6"),
         ("Full model", "", ""),
+        ("Oracle: demonstrated postconditions", "", ""),
     ]
 
 

@@ -52,7 +52,8 @@ class Row:
     reproduced: bool = True
 
 
-#: Table 3 in the paper's order, plus the row for envlex's own parser.
+#: Table 3 in the paper's order, plus the row for envlex's own parser and the planning ceiling
+#: (each test clause's demonstrated postcondition, planned as the model rows plan).
 ROWS: tuple[Row, ...] = (
     Row("chance", "Chance", "0.3", "0.5"),
     Row("templates", "Manually Defined Templates", "2.5", "1.8"),
@@ -63,6 +64,7 @@ ROWS: tuple[Row, ...] = (
     Row("full", "Full model", "22.3", "28.8"),
     Row("no-env", "Full model without environment features", "16.0", "16.6"),
     Row("full-envlex", "Full model (envlex parser)", parser="envlex"),
+    Row("oracle", "Oracle: demonstrated postconditions"),
 )
 ROW_KEYS: tuple[str, ...] = tuple(r.key for r in ROWS)
 MODEL_VARIANTS: dict[str, str] = {
@@ -831,6 +833,12 @@ class CorpusSetup:
         if row.key == "veil":
             return b.VeilSystem(
                 b.veil_templates(self.train_instances, self.binder), self.binder, self.simulator
+            )
+        if row.key == "oracle":
+            from envlex.evaluation.oracle import make_oracle_system
+
+            return make_oracle_system(
+                self.test_examples, self.planner, self.simulator, self.config.get("model")
             )
         if row.key in MODEL_VARIANTS:
             from envlex.model.systems import make_model_system
