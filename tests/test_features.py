@@ -90,7 +90,8 @@ def test_probabilities_from_counts() -> None:
     assert st.prob("atom_abs", "(On ?0 ?1)") == 2 / 3
     assert st.prob("atom_abs", "(On ?0 ?1)", "put") == 1.0
     assert st.prob("atom", "(On Mug Table)", "take") == 0.0
-    assert st.prob("atom", "(On Cup Table)", "unknown-verb") == 0.0
+    # an unseen verb with no WordNet relative among the known verbs: the all-verb share
+    assert st.prob("atom", "(On Cup Table)", "unknown-verb") == st.prob("atom", "(On Cup Table)")
     # the transition (On ?0 ?1) -> (Grasping Robot ?0) was seen once, after 1 occurrence of the prev
     assert st.transition("(On ?0 ?1)", "(Grasping Robot ?0)") == 1 / 2
 
@@ -120,8 +121,11 @@ def test_feature_values_on_a_hand_made_clause() -> None:
     # already true now -> a no-op: env features say so
     noop = form("(On Cup_1 Sink_1)")
     fn = features(noop, cc, st)
-    assert fn[INDEX["env_false_share"]] == 0.0 and fn[INDEX["env_plan_prior"]] == 1.0
-    assert fg[INDEX["env_false_share"]] == 1.0 and fg[INDEX["env_plan_prior"]] == 0.5
+    assert fn[INDEX["env_false_share"]] == 0.0 and fn[INDEX["env_object_change"]] == 0.0
+    assert fg[INDEX["env_false_share"]] == 1.0 and fg[INDEX["env_object_change"]] == 1.0
+    # walking up to the cup changes neither described object
+    near = features(form("(Near Robot Cup_1)"), cc, st, source="search")
+    assert near[INDEX["env_false_share"]] == 1.0 and near[INDEX["env_object_change"]] == 0.0
 
 
 def test_transition_feature_uses_previous_form() -> None:
@@ -147,12 +151,18 @@ def test_stats_round_trip_json() -> None:
 
 
 def test_probability_features_ignore_literal_order_and_memo() -> None:
-    """Same literals built in another order, with or without a memo: identical values, equal
-    to the plain means of the literal and pair probabilities."""
+    """Same literals built in another order, with or without a memo: identical values; the
+    single-literal features are the means of the literal probabilities, the pair features the
+    mean Jaccard of the form's pairs with each training postcondition's pairs."""
     import itertools
     import statistics
 
-    from envlex.model.features import _literal_probs, _pair_probs, _prob_features
+    from envlex.model.features import (
+        _category,
+        _literal_probs,
+        _prob_features,
+        concrete_pair_key,
+    )
     from envlex.world.environment import Literal
 
     st = stats()
@@ -165,10 +175,55 @@ def test_probability_features_ignore_literal_order_and_memo() -> None:
     assert _prob_features(backward, "put", st, memo) == plain  # memo hits, other order
     lits: list[Literal] = sorted(forward)
     singles = [_literal_probs(x, "put", st) for x in lits]
-    pairs = [_pair_probs(a, b, "put", st) for a, b in itertools.combinations(lits, 2)]
-    expected = [statistics.fmean(c) for c in zip(*singles, strict=True)]
-    expected += [statistics.fmean(c) for c in zip(*pairs, strict=True)]
-    assert np.allclose(plain, expected) and any(v > 0 for v in plain)
+    assert np.allclose(plain[:4], [statistics.fmean(c) for c in zip(*singles, strict=True)])
+
+    def pairs(post):  # noqa: ANN001, ANN202
+        return {concrete_pair_key(a, b) for a, b in itertools.combinations(sorted(post), 2)}
+
+    def jac(a, b):  # noqa: ANN001, ANN202
+        return len(a & b) / len(a | b) if a | b else 1.0
+
+    mine = pairs(forward)
+    cats = {_category(o) for lit in forward for o in lit.atom.args if o != "Robot"}
+    shared = [p for _, p in st.posts
+              if cats & {_category(o) for lit in p for o in lit.atom.args if o != "Robot"}]
+    put = [p for v, p in st.posts if v == "put"]
+    assert plain[4] == statistics.fmean(jac(mine, pairs(p)) for p in shared)
+    assert plain[5] == statistics.fmean(jac(mine, pairs(p)) for p in put)
+    assert 0 < plain[5] < 1
+
+
+def test_a_lone_near_atom_has_no_pair_overlap() -> None:
+    """The search's old failure: a single frequent literal scored its mean probability on the
+    pair features too. Now a one-literal form overlaps only with one-literal postconditions."""
+    seqs = [
+        [PostInstance("put", parse_postcondition(
+            "(On Cup_1 Table_1) & (Near Robot Table_1) & !(Grasping Robot Cup_1)"))]
+        for _ in range(3)
+    ]
+    st = FeatureStats.build(seqs, verb_key=str.lower)
+    env = kitchen()
+    clause = Clause("put", (Description.from_text("cup"), Description.from_text("table")))
+    cc = ClauseContext(clause, env, FakeGrounder(), None, "put")
+    lone = features(form("(Near Robot Table_1)"), cc, st, source="search")
+    full = features(
+        form("(On Cup_1 Table_1) & (Near Robot Table_1) & !(Grasping Robot Cup_1)"), cc, st,
+        source="search",
+    )
+    for name in ("p_pair", "p_pair_verb", "p_pair_abs", "p_pair_abs_verb"):
+        assert lone[INDEX[name]] == 0.0 and full[INDEX[name]] == 1.0, name
+    assert lone[INDEX["p_atom_abs_verb"]] == full[INDEX["p_atom_abs_verb"]] == 1.0
+
+
+def test_an_unseen_verb_borrows_from_its_wordnet_neighbours() -> None:
+    from envlex.language.verbs import neighbours
+
+    st = stats()
+    near = dict(neighbours("place", ["put", "take"]))
+    assert near.get("put", 0.0) > 0.5 > near.get("take", 0.0)
+    borrowed = st.prob("atom_abs", "(On ?0 ?1)", "place")
+    # between the all-verb share (2/3) and put's (1.0)
+    assert st.prob("atom_abs", "(On ?0 ?1)") < borrowed < st.prob("atom_abs", "(On ?0 ?1)", "put")
 
 
 def test_anchor_similarity_counts_an_object_the_text_names() -> None:

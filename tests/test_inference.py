@@ -232,7 +232,7 @@ def test_real_semantics_with_fakes_and_beam() -> None:
         grounding_context=FakeContext,
     )
     take = Clause("take", (Description.from_text("cup"),))
-    w = weights(obj_precision=1.0, obj_recall=1.0, env_plan_prior=0.5)
+    w = weights(obj_precision=1.0, obj_recall=1.0, env_object_change=0.5)
     for beam in (1, 3):
         pred = infer(
             text([take, PUT], kitchen()),

@@ -65,6 +65,9 @@ def test_candidate_literals_change_the_environment():
     assert "(Grasping Robot Stove_1)" not in text  # not graspable
     assert "(On Stove_1 Kettle_1)" not in text  # a stove is not carried
     assert all(not ENV.holds([lit]) for lit in lits)  # each would change something
+    # the kettle leaves the counter it stands on, though no description refers to the counter
+    assert "!(On Kettle_1 Counter_1)" in text
+    assert not any("Counter_1" in t for t in text - {"!(On Kettle_1 Counter_1)"})
 
 
 def test_search_finds_a_two_atom_conjunction():

@@ -20,8 +20,10 @@ of e_i). Features are small real numbers, mostly in [0, 1]:
 * ``transition``: the average probability, from consecutive training clauses, that each
   abstract literal of z_i follows each abstract literal of z_{i-1}.
 * ``env_false_share``: share of z_i's literals that do not hold in e_i (0 means z_i is a no-op).
-* ``env_plan_prior``: 1 / (1 + number of literals not holding in e_i), a prior that prefers
-  postconditions reached by short plans.
+* ``env_object_change``: share of the objects the clause describes (argmax ρ per description)
+  whose state or relations z_i changes in e_i (a literal over the object, other than the
+  robot's ``Near``, that does not hold yet): walking up to the described objects changes none
+  of them, doing to them what the verb asks changes them.
 
 ``ENV_FEATURES`` names the features that read the current environment's state; the "no-env"
 system switches them off. The statistics come from the fit split only (:class:`FeatureStats`).
@@ -40,7 +42,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from envlex.language.clause import Clause, Description
-from envlex.semantics.logical_form import CONSTANTS, LogicalForm
+from envlex.model.overlap import OverlapIndex
+from envlex.semantics.logical_form import (
+    CONSTANTS,
+    LogicalForm,
+    format_postcondition,
+    objects_of,
+    parse_postcondition,
+)
 from envlex.world.environment import Environment, Literal, category_of
 
 FEATURE_NAMES: tuple[str, ...] = (
@@ -59,11 +68,11 @@ FEATURE_NAMES: tuple[str, ...] = (
     "relation_consistency",
     "transition",
     "env_false_share",
-    "env_plan_prior",
+    "env_object_change",
 )
 
 #: Features that look at the truth values of the current environment e_i.
-ENV_FEATURES: tuple[str, ...] = ("env_false_share", "env_plan_prior")
+ENV_FEATURES: tuple[str, ...] = ("env_false_share", "env_object_change")
 
 N_FEATURES = len(FEATURE_NAMES)
 INDEX: Mapping[str, int] = {n: i for i, n in enumerate(FEATURE_NAMES)}
@@ -246,6 +255,15 @@ class FeatureStats:
     trans_prev: Counter[str] = field(default_factory=Counter)
     affordances: dict[str, frozenset[str]] = field(default_factory=dict)  # by category
     states: dict[str, frozenset[str]] = field(default_factory=dict)  # category -> state names
+    # every counted postcondition with its verb key (behind the overlap estimates)
+    posts: list[tuple[str, frozenset[Literal]]] = field(default_factory=list)
+    _overlap: dict[str, OverlapIndex] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+    _memo: dict[Any, float] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _near: dict[str, tuple[tuple[str, float], ...]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     @classmethod
     def build(
@@ -262,6 +280,7 @@ class FeatureStats:
                 v = verb_key(inst.verb)
                 st.n += 1
                 st.n_verb[v] += 1
+                st.posts.append((v, frozenset(inst.post)))
                 atoms = {concrete_key(lit) for lit in inst.post}
                 abss = {abstract_key(lit) for lit in inst.post}
                 pairs = _pairs(inst.post)
@@ -304,11 +323,21 @@ class FeatureStats:
     # ------------------------------------------------------------------ probabilities
 
     def prob(self, table: str, key: str, verb: str | None = None) -> float:
-        """Share of training postconditions (of ``verb`` if given) containing ``key``."""
+        """Share of training postconditions (of ``verb`` if given) containing ``key``.
+
+        An unseen verb borrows the shares of its WordNet neighbours (:meth:`neighbours`) and,
+        with weight :data:`BACKOFF_WEIGHT`, the share over all verbs.
+        """
         if verb is None:
             return getattr(self, table)[key] / self.n if self.n else 0.0
         nv = self.n_verb.get(verb, 0)
-        return getattr(self, table + "_v")[f"{verb}\t{key}"] / nv if nv else 0.0
+        if nv:
+            return getattr(self, table + "_v")[f"{verb}\t{key}"] / nv
+        total, weight = BACKOFF_WEIGHT * self.prob(table, key), BACKOFF_WEIGHT
+        for u, w in self.neighbours(verb):
+            total += w * self.prob(table, key, u)
+            weight += w
+        return total / weight
 
     def transition(self, prev: str, nxt: str) -> float:
         """P(abstract literal ``nxt`` in z_i | ``prev`` in z_{i-1}), add-one smoothed."""
@@ -320,6 +349,7 @@ class FeatureStats:
             out[name] = dict(getattr(self, name))
         out["affordances"] = {k: sorted(v) for k, v in self.affordances.items()}
         out["states"] = {k: sorted(v) for k, v in self.states.items()}
+        out["posts"] = [[v, format_postcondition(p)] for v, p in self.posts]
         return out
 
     @classmethod
@@ -329,7 +359,55 @@ class FeatureStats:
             setattr(st, name, Counter(data.get(name, {})))
         st.affordances = {k: frozenset(v) for k, v in data.get("affordances", {}).items()}
         st.states = {k: frozenset(v) for k, v in data.get("states", {}).items()}
+        st.posts = [(str(v), parse_postcondition(p)) for v, p in data.get("posts", [])]
         return st
+
+    # ------------------------------------------------------------------ overlap estimates
+
+    def _indices(self) -> dict[str, OverlapIndex]:
+        if self._overlap is None:
+            verbs = [v for v, _ in self.posts]
+            cats = [_categories(p) for _, p in self.posts]
+            self._overlap = {
+                fam: OverlapIndex([_family_keys(fam, p) for _, p in self.posts], verbs, cats)
+                for fam in _FAMILIES
+            }
+        return self._overlap
+
+    def neighbours(self, verb: str) -> tuple[tuple[str, float], ...]:
+        """Known verbs of the same kind as the unseen ``verb`` (WordNet), with weights."""
+        if verb not in self._near:
+            from envlex.language.verbs import neighbours
+
+            known = [v for v, n in self.n_verb.items() if n > 0]
+            self._near[verb] = neighbours(verb, known) if verb else ()
+        return self._near[verb]
+
+    def overlap(self, family: str, keys: frozenset[str], cats: frozenset[str], verb: str | None
+                ) -> float:
+        """Expected Jaccard of ``keys`` with the training postconditions of ``verb`` (all when
+        ``None``); concrete families count only postconditions sharing a category with
+        ``cats`` when unconditioned. An unseen verb borrows from its WordNet neighbours and,
+        with weight :data:`BACKOFF_WEIGHT`, from all verbs."""
+        memo_key = (family, verb, keys, cats if verb is None else None)
+        found = self._memo.get(memo_key)
+        if found is not None:
+            return found
+        index = self._indices()[family]
+        restrict = cats if family.startswith("c") else None
+        if verb is None:
+            val = index.expected_jaccard(keys, index.rows(None, restrict))
+        elif self.n_verb.get(verb, 0) > 0:
+            val = index.expected_jaccard(keys, index.rows(verb))
+        else:
+            total = BACKOFF_WEIGHT * self.overlap(family, keys, cats, None)
+            weight = BACKOFF_WEIGHT
+            for u, w in self.neighbours(verb):
+                total += w * self.overlap(family, keys, cats, u)
+                weight += w
+            val = total / weight
+        self._memo[memo_key] = val
+        return val
 
 
 # --------------------------------------------------------------------------- per clause
@@ -386,6 +464,29 @@ def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:
     return precision, recall
 
 
+def _categories(post: frozenset[Literal]) -> frozenset[str]:
+    return frozenset(_category(o) for o in objects_of(post))
+
+
+def _family_keys(family: str, post: frozenset[Literal]) -> frozenset[str]:
+    """The keys of one family: ``c1``/``a1`` concrete/abstract literals, ``c2``/``a2`` pairs."""
+    if family == "c1":
+        return frozenset(concrete_key(x) for x in post)
+    if family == "a1":
+        return frozenset(abstract_key(x) for x in post)
+    pairs = _pairs(post)
+    if family == "c2":
+        return frozenset(concrete_pair_key(a, b) for a, b in pairs)
+    return frozenset(abstract_pair_key(a, b) for a, b in pairs)
+
+
+#: Key families of the overlap estimates: concrete/abstract pairs of literals.
+_FAMILIES: tuple[str, ...] = ("c2", "a2")
+
+#: Weight of the all-verb estimate when an unseen verb borrows from its neighbours.
+BACKOFF_WEIGHT = 1.0
+
+
 def _literal_probs(lit: Literal, verb: str, st: FeatureStats) -> ProbRow:
     """P(literal), P(literal | verb), and the same for its abstract form."""
     ck, ak = concrete_key(lit), abstract_key(lit)
@@ -397,51 +498,39 @@ def _literal_probs(lit: Literal, verb: str, st: FeatureStats) -> ProbRow:
     )
 
 
-def _pair_probs(a: Literal, b: Literal, verb: str, st: FeatureStats) -> ProbRow:
-    """The four probabilities of a conjunction of two literals."""
-    ck, ak = concrete_pair_key(a, b), abstract_pair_key(a, b)
-    return (
-        st.prob("pair", ck),
-        st.prob("pair", ck, verb),
-        st.prob("pair_abs", ak),
-        st.prob("pair_abs", ak, verb),
-    )
-
-
 def _prob_features(
     post: frozenset[Literal],
     verb: str,
     st: FeatureStats,
     memo: dict[Any, ProbRow] | None = None,
 ) -> list[float]:
-    """Mean probabilities of the postcondition's literals and of its pairs of literals.
+    """Features 4–11: the logical form's probabilities under the training postconditions.
 
-    ``memo`` (one per clause, verb and statistics) keeps each literal's and pair's row: the
-    candidates of a clause share most of their literals. The means use ``math.fsum``, exact
-    and so independent of the set's iteration order (no sorting needed).
+    Single literals (4–7): the mean over the form's literals of P(literal ∈ S), a precision.
+    Pairs (8–11): the expected overlap of the form's pairs of literals with those of a
+    training postcondition (:mod:`envlex.model.overlap`), which also counts what the form
+    lacks: a lone ``(Near Robot ?v0)`` has no pair and overlaps only with one-literal
+    postconditions, whereas the mean of pair probabilities it replaced scored a single
+    literal like the pair of it with itself, so the search's best form was always the most
+    frequent literal alone. ``memo`` (one per clause) keeps each literal's row.
     """
     if not post:
         return [0.0] * 8
     memo = {} if memo is None else memo
-    lits = list(post)
     singles = []
-    for lit in lits:
+    for lit in post:
         found = memo.get(lit)
         if found is None:
             found = memo[lit] = _literal_probs(lit, verb, st)
         singles.append(found)
-    pairs = []
-    for a, b in itertools.combinations(lits, 2):
-        found = memo.get((a, b)) or memo.get((b, a))  # a pair's row is symmetric
-        if found is None:
-            found = memo[(a, b)] = _pair_probs(a, b, verb, st)
-        pairs.append(found)
-    # A single literal is its own (only) conjunction of at most two atoms.
-    pairs = pairs or singles
-    n, m = len(singles), len(pairs)
-    return [math.fsum(col) / n for col in zip(*singles, strict=True)] + [
-        math.fsum(col) / m for col in zip(*pairs, strict=True)
-    ]
+    n = len(singles)
+    out = [math.fsum(col) / n for col in zip(*singles, strict=True)]
+    cats = _categories(post)
+    for fam in _FAMILIES:
+        keys = _family_keys(fam, post)
+        out.append(st.overlap(fam, keys, cats, None))
+        out.append(st.overlap(fam, keys, cats, verb))
+    return out
 
 
 def _anchor_similarity(lf: LogicalForm, st: FeatureStats, cc: ClauseContext) -> float:
@@ -489,6 +578,22 @@ def _relation_consistency(post: frozenset[Literal], cc: ClauseContext) -> float:
     return hits / len(rels)
 
 
+def _object_change(post: frozenset[Literal], cc: ClauseContext) -> float:
+    """Share of the described objects that a literal of ``post`` (not a ``Near`` atom, not
+    holding in e_i) is about."""
+    described = {cc.best(d) for d in range(len(cc.clause.descriptions))} - {None}
+    if not described:
+        return 0.0
+    atoms = cc.env.atoms
+    changed: set[str] = set()
+    for lit in post:
+        a = lit.atom
+        if a.pred == "Near" or (a in atoms) == lit.positive:
+            continue
+        changed.update(a.args[:1] if a.pred == "state" else a.args)
+    return len(described & changed) / len(described)
+
+
 def _transition(post: frozenset[Literal], prev: LogicalForm | None, st: FeatureStats) -> float:
     if prev is None:
         return 0.0
@@ -520,7 +625,7 @@ def features(
         _relation_consistency(post, cc),
         _transition(post, prev, stats),
         n_unsat / len(post) if post else 0.0,
-        1.0 / (1.0 + n_unsat),
+        _object_change(post, cc),
     ]
     out = np.asarray(vec, dtype=float)
     assert out.shape == (N_FEATURES,)

@@ -162,6 +162,9 @@ def candidates(
 
         return score
 
+    def search_scorer(lf: LogicalForm) -> float:
+        return float(feats(lf, "search") @ weights)
+
     pool: list[tuple[LogicalForm, str]] = []
     explored = approximated = 0
     if cfg.use_lexicon:
@@ -188,7 +191,9 @@ def candidates(
             prev_clause,
             env,
             comp.grounder,
-            scorer("search"),
+            # every search literal is false in e_i, so the environment features cannot prefer
+            # objects that merely happen to be changeable: the search is scored with all of θ
+            search_scorer,
             verb,
             beam=cfg.search_beam,
             max_rounds=cfg.search_rounds,

@@ -8,7 +8,8 @@ every anchoring. The search builds candidate postconditions from the environment
 2. the *candidate literals* are the fluent atoms over those objects that are false in the
    environment — ``(Near Robot o)``, ``(Grasping Robot o)``, ``(On a b)``, ``(In a b)`` and
    ``(state o S)`` for the state names S an object of o's category can have — and the
-   negations of those that are true, each passing :func:`literal_plausible`;
+   negations of those that are true, including what a referred object is on or in now
+   (``!(On o s)`` for any s), each passing :func:`literal_plausible`;
 3. every literal becomes a logical form with an empty anchoring (objects generalized to
    variables, state names kept) and is scored;
 4. pairwise conjunctions of the ``beam`` best forms are scored in turn, and this repeats
@@ -111,7 +112,10 @@ def candidate_literals(
     for a, b in itertools.permutations(objs, 2):
         atoms.append(Atom("On", (a, b)))
         atoms.append(Atom("In", (a, b)))
-    lits = (_literal(a, env) for a in atoms)
+    # A referred object leaves what it is on or in now, whether that is referred or not.
+    held = set(objs)
+    atoms.extend(a for a in env.atoms if a.pred in ("On", "In") and a.args[0] in held)
+    lits = {_literal(a, env) for a in atoms}
     return sorted(lit for lit in lits if literal_plausible(lit, env, states))
 
 

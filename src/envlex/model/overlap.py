@@ -1,0 +1,76 @@
+"""Expected overlap of a postcondition with the training postconditions (features 4–11).
+
+The eight logical-form probabilities of the CRF ask how likely a candidate postcondition is
+given the training postconditions (of all verbs, or of the clause's verb), over single
+literals and over pairs of literals, concrete (objects reduced to their category) or abstract
+(objects replaced by variables). Averaging P(literal ∈ S) over the candidate's literals
+measures only precision: the best-scored form is then always the single most frequent
+literal, ``(Near Robot ?v0)`` ("walk up to it"), and adding a literal the verb always changes
+lowers the score. Here the probability of a candidate z is estimated by its expected Jaccard
+index with a training postcondition S of the same population,
+
+    E_S[ |K(z) ∩ K(S)| / |K(z) ∪ K(S)| ],
+
+K being the set of literal (or pair) keys. A form scores high when it holds what the verb's
+postconditions hold *and* no more: a lone Near atom scores ¼ against a four-literal
+postcondition that contains it. An index from key to postconditions makes one estimate a few
+vector operations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+
+class OverlapIndex:
+    """Key sets of the training postconditions, with their verbs and object categories."""
+
+    def __init__(
+        self,
+        sets: Sequence[frozenset[str]],
+        verbs: Sequence[str],
+        categories: Sequence[frozenset[str]],
+    ) -> None:
+        self.n = len(sets)
+        self.sizes = np.array([len(s) for s in sets], dtype=float)
+        inv: dict[str, list[int]] = {}
+        for i, keys in enumerate(sets):
+            for k in keys:
+                inv.setdefault(k, []).append(i)
+        self._inv = {k: np.array(v, dtype=np.int64) for k, v in inv.items()}
+        by_verb: dict[str, list[int]] = {}
+        for i, v in enumerate(verbs):
+            by_verb.setdefault(v, []).append(i)
+        self._by_verb = {v: np.array(ix, dtype=np.int64) for v, ix in by_verb.items()}
+        by_cat: dict[str, list[int]] = {}
+        for i, cats in enumerate(categories):
+            for c in cats:
+                by_cat.setdefault(c, []).append(i)
+        self._by_cat = {c: np.array(ix, dtype=np.int64) for c, ix in by_cat.items()}
+        self._all = np.arange(self.n, dtype=np.int64)
+
+    def rows(self, verb: str | None = None, categories: Iterable[str] | None = None) -> np.ndarray:
+        """Indices of the postconditions of ``verb`` (all when ``None``) that mention one of
+        ``categories`` (no restriction when ``None``)."""
+        rows = self._all if verb is None else self._by_verb.get(verb, self._all[:0])
+        if categories is not None:
+            parts = [self._by_cat[c] for c in categories if c in self._by_cat]
+            hit = np.unique(np.concatenate(parts)) if parts else self._all[:0]
+            rows = np.intersect1d(rows, hit, assume_unique=True)
+        return rows
+
+    def expected_jaccard(self, keys: frozenset[str], rows: np.ndarray) -> float:
+        """Mean Jaccard index of ``keys`` with the key sets at ``rows`` (0 without rows)."""
+        if not len(rows):
+            return 0.0
+        inter = np.zeros(self.n)
+        for k in keys:
+            ix = self._inv.get(k)
+            if ix is not None:
+                inter[ix] += 1.0
+        i = inter[rows]
+        union = len(keys) + self.sizes[rows] - i
+        jac = np.divide(i, union, out=np.ones_like(i), where=union > 0)
+        return float(jac.mean())
