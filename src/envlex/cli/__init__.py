@@ -25,6 +25,7 @@ COMMANDS: tuple[str, ...] = (
     "train_cmd",
     "demo_cmd",
     "predict",
+    "new_verbs_cmd",
 )
 
 

@@ -1,0 +1,126 @@
+"""``envlex new-verbs``: the new-verb protocol on the development split of the training texts.
+
+Every verb with at least 8 aligned clauses in the fit part is hidden in turn (its lexicon
+entries and every statistic keyed by it removed) and its development clauses are predicted
+from their recorded start environments; the same clauses with the verb known are the
+control. Reads no test text. See ``envlex.evaluation.new_verbs`` and docs/model.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any
+
+from envlex.errors import InputError
+
+NAME = "new-verbs"
+
+
+def register(subparsers: Any) -> None:
+    p = subparsers.add_parser(
+        NAME,
+        help="how well verbs unseen in training are mapped (training texts only)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Columns: clauses; mapped = share with Jaccard(chosen, demonstrated) >= 0.5; "
+        "exact = share equal to the demonstrated postcondition; END = mean clause END after "
+        "planning and simulating; each with the verb hidden and known (control).",
+    )
+    p.add_argument("--json", action="store_true", help="print the whole report as JSON")
+    p.add_argument(
+        "--min-clauses",
+        type=int,
+        default=8,
+        metavar="N",
+        help="hide verbs with at least N aligned clauses in the fit part (default: 8)",
+    )
+    p.add_argument("--planner", metavar="NAME", help="planner name (default: [planner] name)")
+    p.add_argument(
+        "--variant",
+        choices=("full", "no-env"),
+        default="full",
+        help="CRF weights to rank with (default: full)",
+    )
+    p.add_argument(
+        "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"
+    )
+    p.add_argument(
+        "--no-cache", action="store_true", help="retrain the dev model instead of reading it"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from envlex.config import load_config
+    from envlex.evaluation.new_verbs import new_verb_report
+    from envlex.model.inference import Components
+    from envlex.planning.planners import make_planner
+    from envlex.world.simulator import default_simulator
+    from envlex.world.veil import load_corpus
+
+    if args.min_clauses < 1:
+        raise InputError(f"--min-clauses must be at least 1, not {args.min_clauses}")
+    config = load_config(getattr(args, "config", None))
+    corpus = load_corpus(args.corpus)
+    planner = make_planner(args.planner, config)
+    simulator = default_simulator()
+    start = time.perf_counter()
+    report = new_verb_report(
+        corpus,
+        config,
+        lambda g: Components(g, planner, simulator),
+        cache_dir=None if args.no_cache else ".cache/model",
+        min_clauses=args.min_clauses,
+        variant_weights=args.variant,
+        progress=not args.quiet,
+    )
+    report.meta["seconds"] = round(time.perf_counter() - start, 1)
+    if args.json:
+        print(json.dumps(report.to_json(), indent=2, sort_keys=True))
+    else:
+        sys.stdout.write(format_report(report.to_json()))
+    return 0
+
+
+def format_report(data: dict[str, Any]) -> str:
+    """The per-verb table and the overall line, as text."""
+    head = (
+        f"{'verb':<10} {'clauses':>7}  {'mapped':>6} {'exact':>5} {'END':>5}"
+        f"   {'known: mapped':>13} {'exact':>5} {'END':>5}"
+    )
+    lines = [head, "-" * len(head)]
+
+    def row(name: str, f: dict[str, Any]) -> str:
+        h, k = f["hidden"], f["known"]
+        return (
+            f"{name:<10} {f['clauses']:>7}  {h['mapped']:>6.2f} {h['exact']:>5.2f} {h['end']:>5.2f}"
+            f"   {k['mapped']:>13.2f} {k['exact']:>5.2f} {k['end']:>5.2f}"
+        )
+
+    for verb, f in data["per_verb"].items():
+        if f["clauses"]:
+            lines.append(row(verb, f))
+    lines.append("-" * len(head))
+    overall = data["overall"]
+    lines.append(row("overall", overall))
+    meta = data["meta"]
+    lines.append("")
+    lines.append(
+        f"hidden END / known END = {overall['end_ratio']:.2f}; sources with the verb hidden: "
+        + ", ".join(f"{k} {v}" for k, v in overall["hidden"]["sources"].items())
+    )
+    lines.append(
+        f"dev split: {meta['fit_texts']} fit, {meta['dev_texts']} dev texts (training texts "
+        f"only); verbs with >= {meta['min_clauses']} aligned fit clauses: "
+        f"{len(data['per_verb'])}"
+        + (
+            f" ({', '.join(meta['verbs_without_dev_clauses'])} without dev clauses)"
+            if meta["verbs_without_dev_clauses"]
+            else ""
+        )
+    )
+    return "\n".join(lines) + "\n"

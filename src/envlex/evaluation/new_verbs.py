@@ -1,0 +1,358 @@
+"""The new-verb protocol: how well are verbs the lexicon never saw mapped? (training texts only)
+
+VEIL-500's test texts hold only three clauses whose verb never occurs in training, too few to
+measure the paper's claim that the environment-driven search maps new verbs (48 %). This
+protocol makes new verbs out of known ones, on the development split of
+:mod:`envlex.model.dev` (``fit'`` / ``dev`` / ``tune``, all training texts; no test text is
+read):
+
+* the model is the dev model: lexicon, feature statistics and grounder from ``fit'``, CRF
+  weights from ``tune`` (cached like the dev model of ``envlex predict --dev``);
+* every verb with at least ``min_clauses`` (8) aligned clauses in ``fit'`` is *hidden* in
+  turn: its lexicon entries are removed and the feature statistics are recounted without its
+  clauses (so its verb-conditioned tables and count are gone, and the verb-independent
+  counts do not see its postconditions either): for the model the verb is new;
+* each development clause of that verb (aligned, its segment changes something) is predicted
+  on its own, from its recorded start environment, with the previous clause's demonstrated
+  postcondition as z_{i-1} and the objects of the demonstrated actions so far as the
+  anaphora context (as tuning clauses are built in training): candidates, ranking, the
+  planner in rank order, the same plan shaping as the model rows, the simulator;
+* the **control** predicts the same clauses with the verb known (the whole dev model).
+
+The statistics are recounted without the hidden verb's clauses (see :func:`hide_verb`).
+
+Reported per verb and overall (pooled over clauses): the share *mapped* (Jaccard of the chosen
+ground postcondition with the demonstrated one ≥ 0.5, the paper's sense) and *exact*, the mean
+Jaccard, and the clause's END after planning and simulating (Jaccard of the atoms the
+predicted plan changes and those the demonstrated segment changes, both simulated from the
+recorded start environment), each hidden and known. Everything is sorted and seeded: two runs
+give the same report.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from envlex.evaluation.metrics import jaccard
+from envlex.language.clause import Clause
+from envlex.model.execute import first_satisfiable
+from envlex.model.features import FeatureStats, PostInstance, instances_from_examples
+from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
+from envlex.semantics.lexicon import Lexicon, training_instances, verb_key
+from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
+from envlex.world.action import Action
+from envlex.world.environment import Environment, Literal
+
+#: A verb is hidden when it has at least this many aligned clauses in the fit part.
+MIN_CLAUSES = 8
+
+#: The paper's sense of "mapped": Jaccard with the demonstrated postcondition at least this.
+MAPPED_JACCARD = 0.5
+
+
+# --------------------------------------------------------------------------- hiding a verb
+
+
+def hide_verb(
+    lexicon: Lexicon, stats: FeatureStats, fit_examples: Sequence[Any], verb: str
+) -> tuple[Lexicon, FeatureStats]:
+    """``lexicon`` and ``stats`` as if ``verb`` (any inflection) had never been seen.
+
+    The lexicon loses the verb's entries. The statistics are recounted from ``fit_examples``
+    without the verb's clauses at all, which is stricter than dropping the tables keyed by the
+    verb: the verb-independent counts (literal, pair and transition tables, the overlap
+    estimates) do not see its postconditions either (a clause of the verb breaks the chain of
+    transitions). The state catalog and the affordances, read from the environments, stay.
+    """
+    key = verb_key(verb)
+    lex = Lexicon()
+    for entry in lexicon:
+        if entry.verb != key:
+            lex.add(entry, lexicon.count(entry))
+    seqs: list[list[PostInstance]] = []
+    for seq in instances_from_examples(fit_examples):
+        part: list[PostInstance] = []
+        for inst in seq:
+            if verb_key(inst.verb) == key:
+                if part:
+                    seqs.append(part)
+                part = []
+            else:
+                part.append(inst)
+        if part:
+            seqs.append(part)
+    objects = [o for ex in fit_examples for o in ex.demo.objects]
+    hidden = FeatureStats.build(seqs, objects)
+    hidden.states = stats.states
+    return lex, hidden
+
+
+def protocol_verbs(fit_examples: Sequence[Any], min_clauses: int = MIN_CLAUSES) -> tuple[str, ...]:
+    """The verb keys with at least ``min_clauses`` aligned clauses in ``fit_examples``, sorted."""
+    counts = Counter(t.verb for t in training_instances(list(fit_examples)))
+    return tuple(sorted(v for v, n in counts.items() if n >= min_clauses))
+
+
+# --------------------------------------------------------------------------- clauses
+
+
+@dataclass(frozen=True)
+class VerbCase:
+    """One development clause to predict, with what the demonstration tells about it."""
+
+    example: int
+    index: int
+    verb: str
+    clause: Clause
+    prev_clause: Clause | None
+    before: Environment
+    actions: tuple[Action, ...]
+    gold: frozenset[Literal]
+    prev_form: LogicalForm | None
+    recent: tuple[str, ...]
+
+
+def verb_cases(
+    examples: Iterable[Any], verbs: Iterable[str], recent: int = 40
+) -> list[VerbCase]:
+    """The aligned clauses with a change of ``examples`` whose verb is one of ``verbs``, in
+    (verb, example, clause) order."""
+    from envlex.model.train import gold_form
+
+    wanted = set(verbs)
+    out = []
+    for ex in examples:
+        prev_form = None
+        for i, cc in enumerate(ex.clauses):
+            before, actions, after = ex.segment(i)
+            gold = changed_postcondition(before.atoms, after.atoms)
+            if not actions or not gold:
+                continue
+            verb = verb_key(cc.clause.verb)
+            if verb in wanted:
+                out.append(
+                    VerbCase(
+                        ex.id,
+                        i,
+                        verb,
+                        cc.clause,
+                        ex.clauses[i - 1].clause if i else None,
+                        before,
+                        tuple(actions),
+                        gold,
+                        prev_form,
+                        recent_objects(ex.demo.actions[: cc.start], recent),
+                    )
+                )
+            prev_form = gold_form(verb, gold)
+    return sorted(out, key=lambda c: (c.verb, c.example, c.index))
+
+
+# --------------------------------------------------------------------------- predicting
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The prediction of one clause, with its scores."""
+
+    postcondition: str
+    source: str
+    jaccard: float
+    exact: bool
+    end: float
+    actions: int
+
+    @property
+    def mapped(self) -> bool:
+        return self.jaccard >= MAPPED_JACCARD
+
+
+def predict_case(
+    case: VerbCase,
+    lexicon: Any,
+    stats: FeatureStats,
+    weights: Any,
+    comp: Components,
+    cfg: InferenceConfig,
+) -> Outcome:
+    """Rank the clause's candidates, plan the first satisfiable one and score it."""
+    ranked, _, _ = candidates(
+        case.clause,
+        case.prev_clause,
+        case.before,
+        case.prev_form,
+        lexicon,
+        stats,
+        weights,
+        comp,
+        cfg,
+        case.recent,
+    )
+    chosen, done = first_satisfiable(ranked, case.before, comp, cfg)
+    post = chosen.form.postcondition if chosen is not None else frozenset()
+    demo_after = comp.simulator.run(case.before, case.actions).env
+    end = jaccard(case.before.changed(done.env), case.before.changed(demo_after))
+    return Outcome(
+        format_postcondition(post) if chosen is not None else "",
+        chosen.source if chosen is not None else "",
+        jaccard(post, case.gold),
+        post == case.gold,
+        end,
+        len(done.actions),
+    )
+
+
+# --------------------------------------------------------------------------- report
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One clause: predicted with its verb hidden and with it known."""
+
+    case: VerbCase
+    hidden: Outcome
+    known: Outcome
+
+
+@dataclass
+class NewVerbReport:
+    """Per-verb and overall figures of the protocol."""
+
+    verbs: tuple[str, ...]
+    results: list[CaseResult] = field(default_factory=list)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def _figures(self, rows: Sequence[CaseResult]) -> dict[str, Any]:
+        n = len(rows)
+
+        def mean(xs: Iterable[float]) -> float:
+            return round(math.fsum(xs) / n, 3) if n else 0.0
+
+        out: dict[str, Any] = {"clauses": n}
+        for side in ("hidden", "known"):
+            outs = [getattr(r, side) for r in rows]
+            out[side] = {
+                "mapped": mean(float(o.mapped) for o in outs),
+                "exact": mean(float(o.exact) for o in outs),
+                "jaccard": mean(o.jaccard for o in outs),
+                "end": mean(o.end for o in outs),
+                "sources": dict(sorted(Counter(o.source or "none" for o in outs).items())),
+            }
+        return out
+
+    def per_verb(self) -> dict[str, dict[str, Any]]:
+        return {
+            v: self._figures([r for r in self.results if r.case.verb == v]) for v in self.verbs
+        }
+
+    def overall(self) -> dict[str, Any]:
+        out = self._figures(self.results)
+        known_end = out["known"]["end"]
+        out["end_ratio"] = round(out["hidden"]["end"] / known_end, 3) if known_end else 0.0
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "overall": self.overall(),
+            "per_verb": self.per_verb(),
+            "clauses": [
+                {
+                    "example": r.case.example,
+                    "clause": r.case.index,
+                    "verb": r.case.verb,
+                    "text": str(r.case.clause),
+                    "demonstrated": format_postcondition(r.case.gold),
+                    "hidden": asdict(r.hidden),
+                    "known": asdict(r.known),
+                }
+                for r in self.results
+            ],
+            "meta": self.meta,
+        }
+
+
+def run_protocol(
+    cases: Sequence[VerbCase],
+    verbs: Sequence[str],
+    lexicon: Lexicon,
+    stats: FeatureStats,
+    weights: Any,
+    comp: Components,
+    cfg: InferenceConfig,
+    fit_examples: Sequence[Any],
+    progress: Callable[[Iterable[Any]], Iterable[Any]] | None = None,
+) -> NewVerbReport:
+    """Predict every case with its verb hidden and known (``progress`` wraps the loop)."""
+    cfg = replace(cfg, grow=False)
+    hidden = {v: hide_verb(lexicon, stats, fit_examples, v) for v in verbs}
+    report = NewVerbReport(tuple(verbs))
+    items: Iterable[VerbCase] = progress(cases) if progress else cases
+    for case in items:
+        lex_h, st_h = hidden[case.verb]
+        report.results.append(
+            CaseResult(
+                case,
+                predict_case(case, lex_h, st_h, weights, comp, cfg),
+                predict_case(case, lexicon, stats, weights, comp, cfg),
+            )
+        )
+    return report
+
+
+def new_verb_report(
+    corpus: Any,
+    config: dict[str, Any],
+    comp_factory: Callable[[Any], Components],
+    *,
+    cache_dir: str | None = ".cache/model",
+    min_clauses: int = MIN_CLAUSES,
+    variant_weights: str = "full",
+    progress: bool = False,
+) -> NewVerbReport:
+    """The protocol on ``corpus``'s dev split (training texts only), with the dev model."""
+    from envlex.errors import InputError
+    from envlex.model.dev import dev_split as split_of
+    from envlex.model.dev import load_or_train_dev
+
+    seed = int(config.get("seed", 13))
+    fit, dev, _ = split_of(corpus.train_ids, seed)
+    if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
+        raise InputError("the development split overlaps the test ids")
+    model, grounder, dev = load_or_train_dev(corpus, config, comp_factory, cache_dir, progress)
+    comp = comp_factory(grounder)
+    cfg = InferenceConfig.from_config(config.get("model"))
+    fit_examples = corpus.examples(fit)
+    verbs = protocol_verbs(fit_examples, min_clauses)
+    cases = verb_cases(corpus.examples(dev), verbs, cfg.recent)
+    weights = model.weights if variant_weights == "full" else model.weights_no_env
+    report = run_protocol(
+        cases,
+        verbs,
+        model.lexicon,
+        model.stats,
+        weights,
+        comp,
+        cfg,
+        fit_examples,
+        _bar if progress and sys.stderr.isatty() else None,
+    )
+    report.meta.update(
+        seed=seed,
+        fit_texts=len(fit),
+        dev_texts=len(dev),
+        min_clauses=min_clauses,
+        weights=variant_weights,
+        verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
+    )
+    return report
+
+
+def _bar(items: Iterable[Any]) -> Iterable[Any]:
+    from tqdm import tqdm
+
+    return tqdm(list(items), desc="new-verb clauses", unit="clause", file=sys.stderr)
