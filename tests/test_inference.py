@@ -302,11 +302,12 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
     # deterministic: the same instances twice
     cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
     a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
-    b, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
-    assert all(
+    b, info_b = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, jobs=2)
+    assert len(a) == len(b) and all(
         np.array_equal(x.feats, y.feats) and np.array_equal(x.gold, y.gold)
         for x, y in zip(a, b, strict=True)
-    )
+    )  # two processes give what one gives
+    assert info_b["groups"] == sorted(info_b["groups"]) and len(info_b["groups"]) == len(b)
     # exact gold: the demonstrated form is gold (added as a non-real row when missing);
     # closest gold: when no candidate is exact, the real rows of highest Jaccard are gold
     e, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, gold="exact")

@@ -41,7 +41,7 @@ from typing import Any
 from envlex.evaluation.metrics import jaccard
 from envlex.language.clause import Clause
 from envlex.model.execute import first_satisfiable
-from envlex.model.features import FeatureStats, PostInstance, instances_from_examples
+from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
 from envlex.semantics.lexicon import Lexicon, training_instances, verb_key
 from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
@@ -74,22 +74,7 @@ def hide_verb(
     for entry in lexicon:
         if entry.verb != key:
             lex.add(entry, lexicon.count(entry))
-    seqs: list[list[PostInstance]] = []
-    for seq in instances_from_examples(fit_examples):
-        part: list[PostInstance] = []
-        for inst in seq:
-            if verb_key(inst.verb) == key:
-                if part:
-                    seqs.append(part)
-                part = []
-            else:
-                part.append(inst)
-        if part:
-            seqs.append(part)
-    objects = [o for ex in fit_examples for o in ex.demo.objects]
-    hidden = FeatureStats.build(seqs, objects)
-    hidden.states = stats.states
-    return lex, hidden
+    return lex, FeatureStats.without_verb(fit_examples, key, stats.states)
 
 
 def protocol_verbs(fit_examples: Sequence[Any], min_clauses: int = MIN_CLAUSES) -> tuple[str, ...]:

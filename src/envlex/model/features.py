@@ -47,7 +47,6 @@ from envlex.semantics.logical_form import (
     CONSTANTS,
     LogicalForm,
     format_postcondition,
-    objects_of,
     parse_postcondition,
 )
 from envlex.world.environment import Environment, Literal, category_of
@@ -320,6 +319,33 @@ class FeatureStats:
         st.states = state_catalog(instance_environments(training_instances(list(examples))))
         return st
 
+    @classmethod
+    def without_verb(
+        cls,
+        examples: Sequence[Any],
+        verb: str,
+        states: Mapping[str, frozenset[str]] | None = None,
+        verb_key: Callable[[str], str] = _default_verb_key,
+    ) -> FeatureStats:
+        """The statistics of ``examples`` as if ``verb`` (a verb key) had never been seen:
+        its clauses are left out of every count (a clause of it breaks the chain of
+        transitions); ``states`` (the state catalog, read from environments) is kept."""
+        seqs: list[list[PostInstance]] = []
+        for seq in instances_from_examples(examples):
+            part: list[PostInstance] = []
+            for inst in seq:
+                if verb_key(inst.verb) == verb:
+                    if part:
+                        seqs.append(part)
+                    part = []
+                else:
+                    part.append(inst)
+            if part:
+                seqs.append(part)
+        st = cls.build(seqs, [o for ex in examples for o in ex.demo.objects], verb_key)
+        st.states = dict(states or {})
+        return st
+
     # ------------------------------------------------------------------ probabilities
 
     def prob(self, table: str, key: str, verb: str | None = None) -> float:
@@ -465,7 +491,12 @@ def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:
 
 
 def _categories(post: frozenset[Literal]) -> frozenset[str]:
-    return frozenset(_category(o) for o in objects_of(post))
+    return frozenset(
+        _category(x)
+        for lit in post
+        for x in (lit.atom.args[:1] if lit.atom.pred == "state" else lit.atom.args)
+        if x not in CONSTANTS
+    )
 
 
 def _family_keys(family: str, post: frozenset[Literal]) -> frozenset[str]:
@@ -474,7 +505,10 @@ def _family_keys(family: str, post: frozenset[Literal]) -> frozenset[str]:
         return frozenset(concrete_key(x) for x in post)
     if family == "a1":
         return frozenset(abstract_key(x) for x in post)
-    pairs = _pairs(post)
+    # the pair keys are canonical in order, so unsorted pairs give the same set
+    pairs = (
+        itertools.combinations(post, 2) if len(post) <= _MAX_PAIR_LITERALS else _pairs(post)
+    )
     if family == "c2":
         return frozenset(concrete_pair_key(a, b) for a, b in pairs)
     return frozenset(abstract_pair_key(a, b) for a, b in pairs)

@@ -86,6 +86,8 @@ class TrainConfig:
     # "closest", "exact", "soft", "outcome" (see build_instances) or "auto": the mode of
     # GOLD_MODES whose held-out score (as for step = "auto") is highest
     gold: str = "closest"
+    # also tune on every clause as if its verb were new (see build_instances' hidden_stats)
+    unseen_verbs: bool = False
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -164,6 +166,8 @@ def build_instances(
     cfg: InferenceConfig,
     progress: bool = False,
     gold: str = "exact",
+    jobs: int = 1,
+    hidden_stats: Any = None,
 ) -> tuple[list[crf.PLInstance], dict[str, Any]]:
     """Pseudolikelihood instances of the tuning split, and counts describing them.
 
@@ -172,95 +176,186 @@ def build_instances(
     candidates with the highest Jaccard index against the demonstration (if above 0) are gold.
     ``gold="outcome"``: the closest candidates are planned and the one whose simulated
     outcome is closest to the demonstrated segment's is gold (:func:`outcome_gold`).
-    """
-    from envlex.evaluation.metrics import jaccard
-    from envlex.semantics.lexicon import training_instances, verb_key
 
-    prior = prior_weights()
-    out: list[crf.PLInstance] = []
-    info: dict[str, Any] = {
-        "clauses": 0,
-        "gold_in_candidates": 0,
-        "candidates": 0,
-        "best_jaccard_sum": 0.0,
-        "outcome_gold": 0,
-        "groups": [],
-    }
+    With ``jobs > 1`` the texts are shared among that many forked processes; the result is
+    the same as with one (texts are merged in their order).
+
+    ``hidden_stats(verb) -> FeatureStats`` (statistics counted without ``verb``), when given,
+    adds for every clause whose verb has lexicon entries a second instance as if the verb
+    were new: no entry of it, those statistics (so the CRF also learns to rank the search's
+    forms for unseen verbs, which it otherwise sees little of).
+    """
     examples = list(tune_examples)
-    bar = _progress(examples, "tuning candidates", progress)
-    for ex in bar:
-        seq = [t for t in training_instances([ex]) if t.postcondition]
-        golds = [gold_form(t.verb, t.postcondition) for t in seq]
-        recents = [
-            recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
-            for t in seq
-        ]
-        ctxs = [
-            ClauseContext(
-                t.clause, t.before, comp.grounder, _gctx(comp, r), verb_key(t.clause.verb)
-            )
-            for t, r in zip(seq, recents, strict=True)
-        ]
-        for i, t in enumerate(seq):
-            prev_gold = golds[i - 1] if i else None
-            prev_clause = seq[i - 1].clause if i else None
-            ranked, _, _ = candidates(
-                t.clause,
-                prev_clause,
-                t.before,
-                prev_gold,
-                lexicon,
-                stats,
-                prior,
-                comp,
-                cfg,
-                recents[i],
-            )
-            forms = [(c.form, c.source) for c in ranked]
-            quality = [jaccard(f.postcondition, t.postcondition) for f, _ in forms]
-            best = max(quality, default=0.0)
-            outcome = (
-                outcome_gold(t, forms, quality, comp, cfg)
-                if gold == "outcome" and best > 0.0
-                else None
-            )
-            if best == 1.0:
-                info["gold_in_candidates"] += 1
-            if outcome is not None:
-                info["outcome_gold"] += 1
-                gold_mask = outcome
-            elif best == 1.0:
-                gold_mask = [q == 1.0 for q in quality]
-            elif gold in ("closest", "outcome") and best > 0.0:
-                # the candidates nearest the demonstration stand in for it
-                gold_mask = [q == best for q in quality]
-            else:
-                forms.append((golds[i], "search"))
-                quality.append(1.0)
-                gold_mask = [False] * (len(forms) - 1) + [True]
-            info["best_jaccard_sum"] += best
-            rows = []
-            for f, source in forms:
-                vec = features(f, ctxs[i], stats, prev_gold, source)
-                if i + 1 < len(seq):  # the next clause's features see this candidate as z_{i-1}
-                    vec = vec + features(golds[i + 1], ctxs[i + 1], stats, f, "search")
-                rows.append(vec)
-            qa = np.asarray(quality)
-            out.append(
-                crf.PLInstance(
-                    np.vstack(rows),
-                    np.asarray(gold_mask, dtype=bool),
-                    qa,
-                    np.asarray([k < len(ranked) for k in range(len(forms))]),
-                    # soft target (gold="soft"): every candidate in proportion to its
-                    # Jaccard with the demonstration, squared to favour the closest
-                    qa**SOFT_POWER if gold == "soft" else None,
+    info: dict[str, Any] = {k: 0 for k in _COUNTS}
+    info["groups"] = []
+    _BUILD.update(
+        lexicon=lexicon, stats=stats, comp=comp, cfg=cfg, gold=gold, hidden_stats=hidden_stats
+    )
+    try:
+        if jobs > 1 and len(examples) > 1:
+            import multiprocessing as mp
+
+            with mp.get_context("fork").Pool(min(jobs, len(examples))) as pool:
+                parts = list(
+                    _progress_iter(
+                        pool.imap(_text_instances, examples), len(examples), progress
+                    )
                 )
+        else:
+            parts = [_text_instances(ex) for ex in _progress(examples, "tuning", progress)]
+    finally:
+        _BUILD.clear()
+    out: list[crf.PLInstance] = []
+    for ex, (insts, counts) in zip(examples, parts, strict=True):
+        out.extend(insts)
+        for k, v in counts.items():
+            info[k] += v
+        info["groups"].extend([ex.id] * len(insts))
+    return out, info
+
+
+def train_jobs() -> int:
+    """Processes that build the tuning instances: two when the machine has two CPUs (training
+    runs before any system, so the second CPU is idle), else one."""
+    import os
+
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cpus = os.cpu_count() or 1
+    return min(2, cpus)
+
+
+#: What the workers of :func:`build_instances` need (set before forking, inherited).
+_BUILD: dict[str, Any] = {}
+
+
+def _progress_iter(items: Any, total: int, enabled: bool) -> Any:
+    if not enabled or not sys.stderr.isatty():
+        return items
+    from tqdm import tqdm
+
+    return tqdm(items, total=total, desc="tuning candidates", file=sys.stderr, leave=False)
+
+
+def _text_instances(ex: Any) -> tuple[list[crf.PLInstance], dict[str, float]]:
+    """The instances of one tuning text and its counts (see :func:`build_instances`)."""
+    from envlex.semantics.lexicon import Lexicon, training_instances, verb_key
+
+    lexicon, stats, comp = _BUILD["lexicon"], _BUILD["stats"], _BUILD["comp"]
+    cfg, gold = _BUILD["cfg"], _BUILD["gold"]
+    out: list[crf.PLInstance] = []
+    info: dict[str, float] = {k: 0 for k in _COUNTS}
+    seq = [t for t in training_instances([ex]) if t.postcondition]
+    golds = [gold_form(t.verb, t.postcondition) for t in seq]
+    recents = [
+        recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
+        for t in seq
+    ]
+    ctxs = [
+        ClauseContext(
+            t.clause, t.before, comp.grounder, _gctx(comp, r), verb_key(t.clause.verb)
+        )
+        for t, r in zip(seq, recents, strict=True)
+    ]
+    hidden_stats = _BUILD.get("hidden_stats")
+    for i, t in enumerate(seq):
+        versions = [(lexicon, stats, False)]
+        if hidden_stats is not None and lexicon.entries(t.verb):
+            # the same clause as if its verb were new: no entry of it (inference only reads
+            # the entries of the clause's verb), statistics counted without it
+            versions.append((Lexicon(), hidden_stats(t.verb), True))
+        for lex, st, unseen in versions:
+            out.append(
+                _clause_instance(i, seq, golds, ctxs, recents, lex, st, comp, cfg, gold, info)
             )
             info["clauses"] += 1
-            info["candidates"] += len(forms)
-            info["groups"].append(ex.id)
+            info["unseen_verb_clauses"] += unseen
     return out, info
+
+
+#: The counts :func:`build_instances` reports.
+_COUNTS: tuple[str, ...] = (
+    "clauses",
+    "gold_in_candidates",
+    "candidates",
+    "best_jaccard_sum",
+    "outcome_gold",
+    "unseen_verb_clauses",
+)
+
+
+def _clause_instance(
+    i: int,
+    seq: Sequence[Any],
+    golds: Sequence[Any],
+    ctxs: Sequence[ClauseContext],
+    recents: Sequence[tuple[str, ...]],
+    lexicon: Any,
+    stats: FeatureStats,
+    comp: Components,
+    cfg: InferenceConfig,
+    gold: str,
+    info: dict[str, float],
+) -> crf.PLInstance:
+    """The instance of tuning clause ``i`` of a text, given lexicon and statistics."""
+    from envlex.evaluation.metrics import jaccard
+
+    t = seq[i]
+    prev_gold = golds[i - 1] if i else None
+    prev_clause = seq[i - 1].clause if i else None
+    ranked, _, _ = candidates(
+        t.clause,
+        prev_clause,
+        t.before,
+        prev_gold,
+        lexicon,
+        stats,
+        prior_weights(),
+        comp,
+        cfg,
+        recents[i],
+    )
+    forms = [(c.form, c.source) for c in ranked]
+    quality = [jaccard(f.postcondition, t.postcondition) for f, _ in forms]
+    best = max(quality, default=0.0)
+    outcome = (
+        outcome_gold(t, forms, quality, comp, cfg)
+        if gold == "outcome" and best > 0.0
+        else None
+    )
+    if best == 1.0:
+        info["gold_in_candidates"] += 1
+    if outcome is not None:
+        info["outcome_gold"] += 1
+        gold_mask = outcome
+    elif best == 1.0:
+        gold_mask = [q == 1.0 for q in quality]
+    elif gold in ("closest", "outcome") and best > 0.0:
+        # the candidates nearest the demonstration stand in for it
+        gold_mask = [q == best for q in quality]
+    else:
+        forms.append((golds[i], "search"))
+        quality.append(1.0)
+        gold_mask = [False] * (len(forms) - 1) + [True]
+    info["best_jaccard_sum"] += best
+    info["candidates"] += len(forms)
+    rows = []
+    for f, source in forms:
+        vec = features(f, ctxs[i], stats, prev_gold, source)
+        if i + 1 < len(seq):  # the next clause's features see this candidate as z_{i-1}
+            vec = vec + features(golds[i + 1], ctxs[i + 1], stats, f, "search")
+        rows.append(vec)
+    qa = np.asarray(quality)
+    return crf.PLInstance(
+        np.vstack(rows),
+        np.asarray(gold_mask, dtype=bool),
+        qa,
+        np.asarray([k < len(ranked) for k in range(len(forms))]),
+        # soft target (gold="soft"): every candidate in proportion to its
+        # Jaccard with the demonstration, squared to favour the closest
+        qa**SOFT_POWER if gold == "soft" else None,
+    )
 
 
 #: Candidates planned per tuning clause by ``gold = "outcome"`` (the closest by Jaccard).
@@ -339,7 +434,29 @@ def train_model(
     stats = FeatureStats.from_examples(list(fit_examples))
     modes = GOLD_MODES if tcfg.gold == "auto" else (tcfg.gold,)
     base = {("exact",): "exact", ("outcome",): "outcome"}.get(modes, "closest")
-    pl, info = build_instances(tune_examples, lexicon, stats, comp, icfg, progress, base)
+    hidden: dict[str, FeatureStats] = {}
+
+    def hidden_stats(verb: str) -> FeatureStats:
+        if verb not in hidden:
+            hidden[verb] = FeatureStats.without_verb(list(fit_examples), verb, stats.states)
+        return hidden[verb]
+
+    if tcfg.unseen_verbs:  # computed before forking, so the workers share them
+        for ex in tune_examples:
+            for t in training_instances([ex]):
+                if t.postcondition and lexicon.entries(t.verb):
+                    hidden_stats(t.verb)
+    pl, info = build_instances(
+        tune_examples,
+        lexicon,
+        stats,
+        comp,
+        icfg,
+        progress,
+        base,
+        jobs=train_jobs(),
+        hidden_stats=hidden_stats if tcfg.unseen_verbs else None,
+    )
     groups = info.pop("groups")
     steps = STEP_CANDIDATES if tcfg.step == "auto" else (float(tcfg.step),)
     selection: dict[str, float] = {}
