@@ -308,6 +308,21 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
         for x, y in zip(a, b, strict=True)
     )  # two processes give what one gives
     assert info_b["groups"] == sorted(info_b["groups"]) and len(info_b["groups"]) == len(b)
+    # tuning as if each verb were new: a second instance per clause whose verb has entries,
+    # its candidates all from the search (no entry of the verb)
+    h, info_h = build_instances(
+        tune, model.lexicon, model.stats, comp, cfg_i, hidden_stats=lambda verb: model.stats
+    )
+    assert info_h["unseen_verb_clauses"] > 0
+    assert len(h) == len(a) + info_h["unseen_verb_clauses"]
+    from envlex.model.features import INDEX as FI
+
+    def search_only(x) -> bool:  # noqa: ANN001  (lexicon rows score 1 less on source_search)
+        col = x.feats[x.real, FI["source_search"]]
+        return bool(x.real.any()) and bool(np.all(col == col.max()))
+
+    # (an unseen-verb clause whose search finds nothing has no real row at all)
+    assert 0 < sum(map(search_only, h)) - sum(map(search_only, a)) <= info_h["unseen_verb_clauses"]
     # exact gold: the demonstrated form is gold (added as a non-real row when missing);
     # closest gold: when no candidate is exact, the real rows of highest Jaccard are gold
     e, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, gold="exact")

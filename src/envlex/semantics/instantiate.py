@@ -36,7 +36,7 @@ from typing import Any
 
 from envlex.language.clause import Clause
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition
-from envlex.world.environment import ROBOT, Environment, Literal, category_of
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 
 #: Module-level counters: ``calls``, ``approximated``, ``explored``, ``empty`` (no valid mapping).
 STATS: Counter[str] = Counter()
@@ -87,7 +87,10 @@ def literal_plausible(lit: Literal, env: Environment, states: StateTable | None 
         return False
     x, y = args
     if a.pred == "Near":
-        return x == ROBOT and _reachable(y, env)
+        # Walking up to what the robot already holds is never demonstrated (none of the 528
+        # positive Near atoms of the training postconditions is about an object held before).
+        held = lit.positive and Atom("Grasping", (ROBOT, y)) in env.atoms
+        return x == ROBOT and _reachable(y, env) and not held
     if a.pred == "Grasping":
         return x == ROBOT and env.has(y, "IsGraspable")
     if a.pred in ("On", "In"):
@@ -110,7 +113,8 @@ def physically_plausible(
     """Whether a ground postcondition could be achieved at all, judged from affordances.
 
     Rejects: unknown objects; a literal with its own negation; Near/Grasping not by the
-    robot; the robot near an object part (no affordances); grasping a non-graspable object;
+    robot; the robot near an object part (no affordances) or becoming near an object it
+    already holds; grasping a non-graspable object;
     a non-graspable object on/in something, or on something not ``IsPlaceableOn`` / in
     something neither ``IsPlaceableIn`` nor graspable (for negated literals too); one object
     on or in two things; an object both held and put somewhere; a state the object's
