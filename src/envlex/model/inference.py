@@ -150,10 +150,10 @@ def candidates(
             cache[key] = features(lf, cc, stats, prev_form, source)
         return cache[key]
 
-    # The mappings (instantiation) and the search beam are chosen without the environment
-    # features, as the tuning candidates are (the prior weights have none): with them the
-    # mapping can prefer objects whose literals happen to be false over the described ones, a
-    # kind of candidate the CRF never saw. The ranking below uses all of θ (dev: IED/END up).
+    # The mappings (instantiation) are chosen without the environment features, as the
+    # tuning candidates are (the prior weights have none): with them the mapping can prefer
+    # objects whose literals happen to be false over the described ones, a kind of candidate
+    # the CRF never saw. The search (below) and the ranking use all of θ.
     gen_weights = weights * env_mask()
 
     def scorer(source: str) -> Callable[[LogicalForm], float]:
