@@ -193,6 +193,15 @@ def test_probability_features_ignore_literal_order_and_memo() -> None:
     assert 0 < plain[5] < 1
 
 
+def test_abstract_keys_of_an_entry_body_are_those_of_its_groundings() -> None:
+    from envlex.model.features import _body_keys, _family_keys
+
+    lf = form("(On Cup_1 Table_1) & !(On Cup_1 Sink_1) & (Near Robot Table_1)")
+    for fam in ("a1", "a2"):
+        assert _body_keys(fam, lf.entry.body) == _family_keys(fam, lf.postcondition)
+    assert _body_keys("c2", lf.entry.body) != _family_keys("c2", lf.postcondition)
+
+
 def test_a_lone_near_atom_has_no_pair_overlap() -> None:
     """The search's old failure: a single frequent literal scored its mean probability on the
     pair features too. Now a one-literal form overlaps only with one-literal postconditions."""

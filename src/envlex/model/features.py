@@ -532,11 +532,19 @@ def _literal_probs(lit: Literal, verb: str, st: FeatureStats) -> ProbRow:
     )
 
 
+@lru_cache(maxsize=1 << 16)
+def _body_keys(family: str, body: frozenset[Literal]) -> frozenset[str]:
+    # Abstract keys number objects and variables alike, so an entry body (over ?v0, ?v1, ...)
+    # has the keys of every injective grounding of it: computed once per body.
+    return _family_keys(family, body)
+
+
 def _prob_features(
     post: frozenset[Literal],
     verb: str,
     st: FeatureStats,
     memo: dict[Any, ProbRow] | None = None,
+    body: frozenset[Literal] | None = None,
 ) -> list[float]:
     """Features 4–11: the logical form's probabilities under the training postconditions.
 
@@ -546,7 +554,9 @@ def _prob_features(
     lacks: a lone ``(Near Robot ?v0)`` has no pair and overlaps only with one-literal
     postconditions, whereas the mean of pair probabilities it replaced scored a single
     literal like the pair of it with itself, so the search's best form was always the most
-    frequent literal alone. ``memo`` (one per clause) keeps each literal's row.
+    frequent literal alone. ``memo`` (one per clause) keeps each literal's row; ``body``
+    (the form's entry body, when ``post`` is an injective grounding of it) gives the abstract
+    keys without grounding them again.
     """
     if not post:
         return [0.0] * 8
@@ -561,7 +571,8 @@ def _prob_features(
     out = [math.fsum(col) / n for col in zip(*singles, strict=True)]
     cats = _categories(post)
     for fam in _FAMILIES:
-        keys = _family_keys(fam, post)
+        abstract = fam.startswith("a") and body is not None
+        keys = _body_keys(fam, body) if abstract else _family_keys(fam, post)
         out.append(st.overlap(fam, keys, cats, None))
         out.append(st.overlap(fam, keys, cats, verb))
     return out
@@ -654,7 +665,7 @@ def features(
         1.0 if source == "search" else 0.0,
         precision,
         recall,
-        *_prob_features(post, cc.verb, stats, cc.prob_memo(stats)),
+        *_prob_features(post, cc.verb, stats, cc.prob_memo(stats), lf.entry.body),
         _anchor_similarity(lf, stats, cc),
         _relation_consistency(post, cc),
         _transition(post, prev, stats),

@@ -19,7 +19,7 @@ vector operations.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -50,15 +50,24 @@ class OverlapIndex:
                 by_cat.setdefault(c, []).append(i)
         self._by_cat = {c: np.array(ix, dtype=np.int64) for c, ix in by_cat.items()}
         self._all = np.arange(self.n, dtype=np.int64)
+        self._rows: dict[tuple[str | None, frozenset[str] | None], np.ndarray] = {}
 
-    def rows(self, verb: str | None = None, categories: Iterable[str] | None = None) -> np.ndarray:
+    def rows(
+        self, verb: str | None = None, categories: frozenset[str] | None = None
+    ) -> np.ndarray:
         """Indices of the postconditions of ``verb`` (all when ``None``) that mention one of
-        ``categories`` (no restriction when ``None``)."""
+        ``categories`` (no restriction when ``None``); remembered, since the candidates of a
+        clause share their verb and mostly their categories."""
+        key = (verb, categories)
+        found = self._rows.get(key)
+        if found is not None:
+            return found
         rows = self._all if verb is None else self._by_verb.get(verb, self._all[:0])
         if categories is not None:
-            parts = [self._by_cat[c] for c in categories if c in self._by_cat]
+            parts = [self._by_cat[c] for c in sorted(categories) if c in self._by_cat]
             hit = np.unique(np.concatenate(parts)) if parts else self._all[:0]
             rows = np.intersect1d(rows, hit, assume_unique=True)
+        self._rows[key] = rows
         return rows
 
     def expected_jaccard(self, keys: frozenset[str], rows: np.ndarray) -> float:
