@@ -46,7 +46,7 @@ class InferenceConfig:
     exact_limit: int = 500  # mappings enumerated exactly per entry; more: approximate
     search_beam: int = 200
     search_rounds: int = 3
-    search_max_candidates: int = 600  # conjunctions scored per search round
+    search_max_candidates: int = 300  # conjunctions scored per search round (time budget)
     max_entries: int = 40  # most frequent lexicon entries instantiated per verb
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
     # reorder each plan so that a moveto comes right before the action that needs it, as
