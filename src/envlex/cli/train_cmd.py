@@ -104,10 +104,14 @@ def train_stored(
 
     cache_dir = demo_cache_dir() if trained_on.get("corpus") == "demo" else CORPUS_CACHE
     cached = cache and cache_path(corpus, config, cache_dir).is_file()
+    from envlex.planning.planners import make_planner
+
+    # the planner is needed only by the training option gold = "outcome"; passing it keeps the
+    # cached model the same whichever command trained it
     model, grounder = load_or_train(
         corpus,
         config,
-        components_factory(None, simulator),
+        components_factory(make_planner(None, config), simulator),
         cache_dir=cache_dir if cache else None,
         progress=not quiet,
     )
