@@ -141,7 +141,9 @@ def test_report_html_opens_with_table_and_a_text_section(browser, demo_results, 
     page = write_report(directory, examples, default_simulator(), out=tmp_path / "report.html")
     browser.get(page.as_uri())
     rows = browser.find_elements(By.CSS_SELECTOR, "#table3 tr")
-    assert len(rows) == 10  # header + 9 rows of Table 3
+    from envlex.evaluation.rows import ROWS
+
+    assert len(rows) == 1 + len(ROWS)  # header + every row of Table 3, run or not
     full = browser.find_element(By.CSS_SELECTOR, "#table3 tr[data-system='full']")
     assert full.is_displayed() and full.text.startswith("Full model")
     assert browser.find_element(By.CSS_SELECTOR, ".plot svg").is_displayed()

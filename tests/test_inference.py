@@ -204,7 +204,7 @@ def test_real_semantics_with_fakes_and_beam() -> None:
         grounding_context=FakeContext,
     )
     take = Clause("take", (Description.from_text("cup"),))
-    w = weights(obj_precision=1.0, obj_recall=1.0, env_plan_prior=0.5)
+    w = weights(obj_precision=1.0, obj_recall=1.0, env_object_change=0.5)
     for beam in (1, 3):
         pred = infer(
             text([take, PUT], kitchen()),
@@ -272,11 +272,27 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
     # deterministic: the same instances twice
     cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
     a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
-    b, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
-    assert all(
+    b, info_b = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, jobs=2)
+    assert len(a) == len(b) and all(
         np.array_equal(x.feats, y.feats) and np.array_equal(x.gold, y.gold)
         for x, y in zip(a, b, strict=True)
+    )  # two processes give what one gives
+    assert info_b["groups"] == sorted(info_b["groups"]) and len(info_b["groups"]) == len(b)
+    # tuning as if each verb were new: a second instance per clause whose verb has entries,
+    # its candidates all from the search (no entry of the verb)
+    h, info_h = build_instances(
+        tune, model.lexicon, model.stats, comp, cfg_i, hidden_stats=lambda verb: model.stats
     )
+    assert info_h["unseen_verb_clauses"] > 0
+    assert len(h) == len(a) + info_h["unseen_verb_clauses"]
+    from envlex.model.features import INDEX as FI
+
+    def search_only(x) -> bool:  # noqa: ANN001  (lexicon rows score 1 less on source_search)
+        col = x.feats[x.real, FI["source_search"]]
+        return bool(x.real.any()) and bool(np.all(col == col.max()))
+
+    # (an unseen-verb clause whose search finds nothing has no real row at all)
+    assert 0 < sum(map(search_only, h)) - sum(map(search_only, a)) <= info_h["unseen_verb_clauses"]
     # exact gold: the demonstrated form is gold (added as a non-real row when missing);
     # closest gold: when no candidate is exact, the real rows of highest Jaccard are gold
     e, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i, gold="exact")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import types
 from dataclasses import replace
 
 import pytest
@@ -248,7 +249,7 @@ def test_training_reads_the_realigned_corpus_when_switched_on(monkeypatch) -> No
 
     def fake_train(fit, tune, comp, cfg, progress=False):  # type: ignore[no-untyped-def]
         seen["fit"], seen["tune"] = list(fit), list(tune)
-        return "model"
+        return types.SimpleNamespace(meta={})
 
     monkeypatch.setattr(train, "Grounder", _G)
     monkeypatch.setattr(train, "train_model", fake_train)

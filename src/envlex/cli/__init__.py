@@ -34,6 +34,7 @@ COMMANDS: dict[str, str] = {
     "demo": "demo_cmd",
     "serve": "serve_cmd",
     "predict": "predict",
+    "new-verbs": "new_verbs_cmd",
 }
 
 

@@ -153,9 +153,13 @@ class CorpusSetup:
         )
 
     @cached_property
-    def solver(self) -> b.Solver:
+    def goal_solver(self) -> GoalSolver:
         # Every row that plans plans alike: the same checks, pruning and plan shaping.
-        return b.planner_solver(GoalSolver(self.planner, self.simulator, self.planning))
+        return GoalSolver(self.planner, self.simulator, self.planning)
+
+    @cached_property
+    def solver(self) -> b.Solver:
+        return b.planner_solver(self.goal_solver)
 
     def prepare(self, rows: Sequence[Row]) -> None:
         """Train what the rows need before any system runs (the model fixes the grounder)."""
@@ -208,6 +212,11 @@ class CorpusSetup:
             return b.VeilSystem(
                 b.veil_templates(self.train_instances, self.binder), self.binder, self.simulator
             )
+        if row.key == "oracle":
+            from envlex.evaluation.oracle_realized import OracleSystem
+
+            examples = {ex.id: ex for ex in self.test_examples}
+            return OracleSystem("oracle", examples, self.goal_solver)
         if row.key in MODEL_VARIANTS:
             return make_model_system(
                 MODEL_VARIANTS[row.key],

@@ -32,26 +32,13 @@ from envlex.planning.shaping import LEARNED_STYLE
 from envlex.planning.solve import GoalSolver, PlanningConfig
 from envlex.planning.style import Style, learn_style
 from envlex.protocols import Simulator, TextCorpus
-from envlex.semantics.demonstrations import BodyIndex, demonstration_index
+from envlex.semantics.demonstrations import BodyIndex, clause_segments, demonstration_index
 from envlex.semantics.lexicon import induce_lexicon, training_instances
 from envlex.world.action import Action
-from envlex.world.environment import Environment
 from envlex.world.instruction import TextInput
 from envlex.world.veil import Example
 
 VARIANTS: tuple[str, ...] = ("planned+rules", "planned+style", "realized+rules", "realized+style")
-
-
-def clause_segments(examples: Sequence[Example]) -> list[list[tuple[Environment, Action]]]:
-    """The demonstrated segment of every aligned clause: ``(environment before, action)``."""
-    out = []
-    for ex in examples:
-        envs = ex.demo.environments
-        for i, cc in enumerate(ex.clauses):
-            _, actions, _ = ex.segment(i)
-            start = min(cc.start, len(envs) - 1)
-            out.append([(envs[start + j], a) for j, a in enumerate(actions)])
-    return [s for s in out if s]
 
 
 def fit_style(corpus: TextCorpus, seed: int) -> Style:

@@ -19,7 +19,8 @@ class Row:
     reproduced: bool = True
 
 
-#: Table 3 in the paper's order, plus the row for envlex's own parser.
+#: Table 3 in the paper's order, plus the row for envlex's own parser and the planning ceiling
+#: (each test clause's demonstrated postcondition, planned as the model rows plan).
 ROWS: tuple[Row, ...] = (
     Row("chance", "Chance", "0.3", "0.5"),
     Row("templates", "Manually Defined Templates", "2.5", "1.8"),
@@ -30,6 +31,7 @@ ROWS: tuple[Row, ...] = (
     Row("full", "Full model", "22.3", "28.8"),
     Row("no-env", "Full model without environment features", "16.0", "16.6"),
     Row("full-envlex", "Full model (envlex parser)", parser="envlex"),
+    Row("oracle", "Oracle: demonstrated postconditions"),
 )
 ROW_KEYS: tuple[str, ...] = tuple(r.key for r in ROWS)
 MODEL_VARIANTS: dict[str, str] = {

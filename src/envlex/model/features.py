@@ -8,10 +8,12 @@ of e_i). Features are small real numbers, mostly in [0, 1]:
 * ``obj_precision`` / ``obj_recall``: how well the objects of z_i and the descriptions of c_i
   correspond, through the grounding score ρ (precision: mean over objects of the best ρ of any
   description; recall: mean over descriptions of the best ρ of any object).
-* eight logical-form probabilities ``p_{atom,pair}[_abs][_verb]``: the average probability that
-  a training postcondition contains each single literal / each pair of literals of z_i; with
-  objects reduced to their category (concrete) or to variables (abstract); over all training
-  postconditions or only those of the clause's verb.
+* eight logical-form probabilities ``p_{atom,pair}[_abs][_verb]``: for single literals, the
+  average probability that a training postcondition contains each literal of z_i; for pairs,
+  the expected overlap (Jaccard) of z_i's pairs of literals with a training postcondition's
+  (:mod:`envlex.model.overlap`); with objects reduced to their category (concrete) or to
+  variables (abstract); over all training postconditions or only those of the clause's verb
+  (an unseen verb borrows from its WordNet neighbours).
 * ``anchor_similarity``: how alike the objects ξ_i maps the variables to are to the objects ξ
   anchored them to where the entry was learned (same category 1, else half the Jaccard
   similarity of the categories' affordances; 0 for unanchored entries).
@@ -20,8 +22,10 @@ of e_i). Features are small real numbers, mostly in [0, 1]:
 * ``transition``: the average probability, from consecutive training clauses, that each
   abstract literal of z_i follows each abstract literal of z_{i-1}.
 * ``env_false_share``: share of z_i's literals that do not hold in e_i (0 means z_i is a no-op).
-* ``env_plan_prior``: 1 / (1 + number of literals not holding in e_i), a prior that prefers
-  postconditions reached by short plans.
+* ``env_object_change``: share of the objects the clause describes (argmax ρ per description)
+  whose state or relations z_i changes in e_i (a literal over the object, other than the
+  robot's ``Near``, that does not hold yet): walking up to the described objects changes none
+  of them, doing to them what the verb asks changes them.
 
 ``ENV_FEATURES`` names the features that read the current environment's state; the "no-env"
 system switches them off. The statistics come from the fit split only
@@ -30,20 +34,21 @@ system switches them off. The statistics come from the fit split only
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
 from envlex.language.grounding import GroundingContext
 from envlex.model.stats import (
+    FAMILIES,
     FeatureStats,
     abstract_key,
-    abstract_pair_key,
     concrete_key,
-    concrete_pair_key,
+    family_keys,
+    post_categories,
 )
 from envlex.protocols import Grounder
 from envlex.semantics.logical_form import CONSTANTS, LogicalForm
@@ -66,11 +71,11 @@ FEATURE_NAMES: tuple[str, ...] = (
     "relation_consistency",
     "transition",
     "env_false_share",
-    "env_plan_prior",
+    "env_object_change",
 )
 
 #: Features that look at the truth values of the current environment e_i.
-ENV_FEATURES: tuple[str, ...] = ("env_false_share", "env_plan_prior")
+ENV_FEATURES: tuple[str, ...] = ("env_false_share", "env_object_change")
 
 N_FEATURES = len(FEATURE_NAMES)
 INDEX: Mapping[str, int] = {n: i for i, n in enumerate(FEATURE_NAMES)}
@@ -166,15 +171,11 @@ def _literal_probs(lit: Literal, verb: str, st: FeatureStats) -> ProbRow:
     )
 
 
-def _pair_probs(a: Literal, b: Literal, verb: str, st: FeatureStats) -> ProbRow:
-    """The four probabilities of a conjunction of two literals."""
-    ck, ak = concrete_pair_key(a, b), abstract_pair_key(a, b)
-    return (
-        st.prob("pair", ck),
-        st.prob("pair", ck, verb),
-        st.prob("pair_abs", ak),
-        st.prob("pair_abs", ak, verb),
-    )
+@lru_cache(maxsize=1 << 16)
+def _body_keys(family: str, body: frozenset[Literal]) -> frozenset[str]:
+    # Abstract keys number objects and variables alike, so an entry body (over ?v0, ?v1, ...)
+    # has the keys of every injective grounding of it: computed once per body.
+    return family_keys(family, body)
 
 
 def _prob_features(
@@ -182,35 +183,39 @@ def _prob_features(
     verb: str,
     st: FeatureStats,
     memo: dict[ProbKey, ProbRow] | None = None,
+    body: frozenset[Literal] | None = None,
 ) -> list[float]:
-    """Mean probabilities of the postcondition's literals and of its pairs of literals.
+    """Features 4–11: the logical form's probabilities under the training postconditions.
 
-    ``memo`` (one per clause, verb and statistics) keeps each literal's and pair's row: the
-    candidates of a clause share most of their literals. The means use ``math.fsum``, exact
-    and so independent of the set's iteration order (no sorting needed).
+    Single literals (4–7): the mean over the form's literals of P(literal ∈ S), a precision.
+    Pairs (8–11): the expected overlap of the form's pairs of literals with those of a
+    training postcondition (:mod:`envlex.model.overlap`), which also counts what the form
+    lacks: a lone ``(Near Robot ?v0)`` has no pair and overlaps only with one-literal
+    postconditions, whereas the mean of pair probabilities it replaced scored a single
+    literal like the pair of it with itself, so the search's best form was always the most
+    frequent literal alone. ``memo`` (one per clause) keeps each literal's row; ``body``
+    (the form's entry body, when ``post`` is an injective grounding of it) gives the abstract
+    keys without grounding them again. The means use ``math.fsum``, exact and so
+    independent of the set's iteration order.
     """
     if not post:
         return [0.0] * 8
     memo = {} if memo is None else memo
-    lits = list(post)
     singles = []
-    for lit in lits:
+    for lit in post:
         found = memo.get(lit)
         if found is None:
             found = memo[lit] = _literal_probs(lit, verb, st)
         singles.append(found)
-    pairs = []
-    for a, b in itertools.combinations(lits, 2):
-        found = memo.get((a, b)) or memo.get((b, a))  # a pair's row is symmetric
-        if found is None:
-            found = memo[(a, b)] = _pair_probs(a, b, verb, st)
-        pairs.append(found)
-    # A single literal is its own (only) conjunction of at most two atoms.
-    pairs = pairs or singles
-    n, m = len(singles), len(pairs)
-    return [math.fsum(col) / n for col in zip(*singles, strict=True)] + [
-        math.fsum(col) / m for col in zip(*pairs, strict=True)
-    ]
+    n = len(singles)
+    out = [math.fsum(col) / n for col in zip(*singles, strict=True)]
+    cats = post_categories(post)
+    for fam in FAMILIES:
+        abstract = fam.startswith("a") and body is not None
+        keys = _body_keys(fam, body) if abstract and body is not None else family_keys(fam, post)
+        out.append(st.overlap(fam, keys, cats, None))
+        out.append(st.overlap(fam, keys, cats, verb))
+    return out
 
 
 def _anchor_similarity(lf: LogicalForm, st: FeatureStats, cc: ClauseContext) -> float:
@@ -258,6 +263,22 @@ def _relation_consistency(post: frozenset[Literal], cc: ClauseContext) -> float:
     return hits / len(rels)
 
 
+def _object_change(post: frozenset[Literal], cc: ClauseContext) -> float:
+    """Share of the described objects that a literal of ``post`` (not a ``Near`` atom, not
+    holding in e_i) is about."""
+    described = {cc.best(d) for d in range(len(cc.clause.descriptions))} - {None}
+    if not described:
+        return 0.0
+    atoms = cc.env.atoms
+    changed: set[str] = set()
+    for lit in post:
+        a = lit.atom
+        if a.pred == "Near" or (a in atoms) == lit.positive:
+            continue
+        changed.update(a.args[:1] if a.pred == "state" else a.args)
+    return len(described & changed) / len(described)
+
+
 def _transition(post: frozenset[Literal], prev: LogicalForm | None, st: FeatureStats) -> float:
     if prev is None:
         return 0.0
@@ -284,12 +305,12 @@ def features(
         1.0 if source == "search" else 0.0,
         precision,
         recall,
-        *_prob_features(post, cc.verb, stats, cc.prob_memo(stats)),
+        *_prob_features(post, cc.verb, stats, cc.prob_memo(stats), lf.entry.body),
         _anchor_similarity(lf, stats, cc),
         _relation_consistency(post, cc),
         _transition(post, prev, stats),
         n_unsat / len(post) if post else 0.0,
-        1.0 / (1.0 + n_unsat),
+        _object_change(post, cc),
     ]
     out = np.asarray(vec, dtype=float)
     assert out.shape == (N_FEATURES,)

@@ -54,7 +54,7 @@ class InferenceConfig:
     exact_limit: int = 500  # mappings enumerated exactly per entry; more: approximate
     search_beam: int = 200
     search_rounds: int = 3
-    search_max_candidates: int = 600  # conjunctions scored per search round
+    search_max_candidates: int = 300  # conjunctions scored per search round (time budget)
     max_entries: int = 40  # most frequent lexicon entries instantiated per verb
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
 
@@ -84,6 +84,11 @@ class Scored:
 
 #: Plans a postcondition from an environment (a :class:`~envlex.planning.solve.GoalSolver`).
 GoalSolve = Callable[[Environment, frozenset[Literal]], Solution]
+#: Carries out a chosen logical form from an environment (e.g. realized from its entry's
+#: demonstration); by default its postcondition is planned by ``Components.solve``.
+FormExecute = Callable[[Environment, LogicalForm], Solution]
+#: Extra lexical entries for a clause whose verb has none (verb back-off), with their source.
+ExtraEntries = Callable[[Clause], Sequence[LexicalEntry]]
 
 
 @dataclass
@@ -93,6 +98,9 @@ class Components:
     ``solve`` plans a candidate's postcondition; by default a
     :class:`~envlex.planning.solve.GoalSolver` over ``planner`` and ``simulator`` with the
     ``planning`` configuration (it stays ``None`` without a planner, as when training).
+    ``execute``, when given, carries out a chosen form instead (realization from
+    demonstrations); ``extra_entries``, when given, offers entries for a verb the lexicon
+    lacks (verb back-off), instantiated like the verb's own with the source ``"backoff"``.
     """
 
     grounder: Grounder
@@ -104,6 +112,8 @@ class Components:
     grounding_context: Callable[..., GroundingContext] | None = None
     solved: PlanStatus = PlanStatus.SOLVED  # the status meaning "a plan was found"
     planning: PlanningConfig = PlanningConfig(shaping=(), prune=False)
+    execute: FormExecute | None = None
+    extra_entries: ExtraEntries | None = None
 
     def __post_init__(self) -> None:
         if self.instantiate is None:
@@ -152,10 +162,10 @@ def candidates(
             cache[key] = features(lf, cc, stats, prev_form, source)
         return cache[key]
 
-    # The mappings (instantiation) and the search beam are chosen without the environment
-    # features, as the tuning candidates are (the prior weights have none): with them the
-    # mapping can prefer objects whose literals happen to be false over the described ones, a
-    # kind of candidate the CRF never saw. The ranking below uses all of θ (dev: IED/END up).
+    # The mappings (instantiation) are chosen without the environment features, as the
+    # tuning candidates are (the prior weights have none): with them the mapping can prefer
+    # objects whose literals happen to be false over the described ones, a kind of candidate
+    # the CRF never saw. The search (below) and the ranking use all of θ.
     gen_weights = weights * env_mask()
 
     def scorer(source: str) -> Callable[[LogicalForm], float]:
@@ -164,11 +174,17 @@ def candidates(
 
         return score
 
+    def search_scorer(lf: LogicalForm) -> float:
+        return float(feats(lf, "search") @ weights)
+
     pool: list[tuple[LogicalForm, str]] = []
     explored = approximated = 0
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
-        for entry in lexicon.entries(verb)[: cfg.max_entries]:
+        own = [(e, "lexicon") for e in lexicon.entries(verb)[: cfg.max_entries]]
+        if not own and comp.extra_entries is not None:
+            own = [(e, "backoff") for e in comp.extra_entries(clause)]
+        for entry, source in own:
             res = comp.instantiate(  # type: ignore[misc]
                 entry,
                 clause,
@@ -183,14 +199,16 @@ def candidates(
             )
             explored += int(res.explored)
             approximated += int(bool(res.approximated))
-            pool.extend((lf, "lexicon") for lf in res.forms)
+            pool.extend((lf, source) for lf in res.forms)
     if cfg.use_search:
         res = comp.search(  # type: ignore[misc]
             clause,
             prev_clause,
             env,
             comp.grounder,
-            scorer("search"),
+            # every search literal is false in e_i, so the environment features cannot prefer
+            # objects that merely happen to be changeable: the search is scored with all of θ
+            search_scorer,
             verb,
             beam=cfg.search_beam,
             max_rounds=cfg.search_rounds,
@@ -320,9 +338,12 @@ def infer(
                 if calls >= cfg.max_planner_calls or found >= beam:
                     break
                 calls += 1
-                if comp.solve is None:
+                if comp.execute is not None:
+                    sol = comp.execute(st.env, cand.form)
+                elif comp.solve is None:
                     raise ValueError("inference needs a planner (Components.planner)")
-                sol = comp.solve(st.env, cand.form.postcondition)
+                else:
+                    sol = comp.solve(st.env, cand.form.postcondition)
                 outcomes.append(planner_outcome(sol))
                 if sol.status != comp.solved or sol.verified is False:
                     continue  # a plan the simulator refutes is no plan
@@ -333,6 +354,8 @@ def infer(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known
                 )
                 tr.extra["planner_outcomes"] = list(outcomes)
+                if comp.execute is not None and sol.message:
+                    tr.extra["how"] = sol.message  # e.g. "actions realized from training ..."
                 nxt.append(
                     _State(
                         st.score + cand.score,

@@ -17,7 +17,12 @@ from functools import lru_cache
 from typing import Any
 
 from envlex.language.lexical import verb_key
-from envlex.semantics.logical_form import CONSTANTS
+from envlex.model.overlap import OverlapIndex
+from envlex.semantics.logical_form import (
+    CONSTANTS,
+    format_postcondition,
+    parse_postcondition,
+)
 from envlex.world.environment import Literal, ObjectInfo, category_of
 from envlex.world.veil import Example
 
@@ -158,6 +163,15 @@ class FeatureStats:
     trans_prev: Counter[str] = field(default_factory=Counter)
     affordances: dict[str, frozenset[str]] = field(default_factory=dict)  # by category
     states: dict[str, frozenset[str]] = field(default_factory=dict)  # category -> state names
+    # every counted postcondition with its verb key (behind the overlap estimates)
+    posts: list[tuple[str, frozenset[Literal]]] = field(default_factory=list)
+    _overlap: dict[str, OverlapIndex] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+    _memo: dict[Any, float] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _near: dict[str, tuple[tuple[str, float], ...]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     @classmethod
     def build(
@@ -174,6 +188,7 @@ class FeatureStats:
                 v = verb_key(inst.verb)
                 st.n += 1
                 st.n_verb[v] += 1
+                st.posts.append((v, frozenset(inst.post)))
                 atoms = {concrete_key(lit) for lit in inst.post}
                 abss = {abstract_key(lit) for lit in inst.post}
                 pairs = _pairs(inst.post)
@@ -213,14 +228,51 @@ class FeatureStats:
         st.states = state_catalog(instance_environments(training_instances(list(examples))))
         return st
 
+    @classmethod
+    def without_verb(
+        cls,
+        examples: Sequence[Example],
+        verb: str,
+        states: Mapping[str, frozenset[str]] | None = None,
+        verb_key: Callable[[str], str] = verb_key,
+    ) -> FeatureStats:
+        """The statistics of ``examples`` as if ``verb`` (a verb key) had never been seen:
+        its clauses are left out of every count (a clause of it breaks the chain of
+        transitions); ``states`` (the state catalog, read from environments) is kept."""
+        seqs: list[list[PostInstance]] = []
+        for seq in instances_from_examples(examples):
+            part: list[PostInstance] = []
+            for inst in seq:
+                if verb_key(inst.verb) == verb:
+                    if part:
+                        seqs.append(part)
+                    part = []
+                else:
+                    part.append(inst)
+            if part:
+                seqs.append(part)
+        st = cls.build(seqs, [o for ex in examples for o in ex.demo.objects], verb_key)
+        st.states = dict(states or {})
+        return st
+
     # ------------------------------------------------------------------ probabilities
 
     def prob(self, table: str, key: str, verb: str | None = None) -> float:
-        """Share of training postconditions (of ``verb`` if given) containing ``key``."""
+        """Share of training postconditions (of ``verb`` if given) containing ``key``.
+
+        An unseen verb borrows the shares of its WordNet neighbours (:meth:`neighbours`) and,
+        with weight :data:`BACKOFF_WEIGHT`, the share over all verbs.
+        """
         if verb is None:
             return getattr(self, table)[key] / self.n if self.n else 0.0
         nv = self.n_verb.get(verb, 0)
-        return getattr(self, table + "_v")[f"{verb}\t{key}"] / nv if nv else 0.0
+        if nv:
+            return getattr(self, table + "_v")[f"{verb}\t{key}"] / nv
+        total, weight = BACKOFF_WEIGHT * self.prob(table, key), BACKOFF_WEIGHT
+        for u, w in self.neighbours(verb):
+            total += w * self.prob(table, key, u)
+            weight += w
+        return total / weight
 
     def transition(self, prev: str, nxt: str) -> float:
         """P(abstract literal ``nxt`` in z_i | ``prev`` in z_{i-1}), add-one smoothed."""
@@ -232,6 +284,7 @@ class FeatureStats:
             out[name] = dict(getattr(self, name))
         out["affordances"] = {k: sorted(v) for k, v in self.affordances.items()}
         out["states"] = {k: sorted(v) for k, v in self.states.items()}
+        out["posts"] = [[v, format_postcondition(p)] for v, p in self.posts]
         return out
 
     @classmethod
@@ -251,4 +304,92 @@ class FeatureStats:
                 raise TypeError(f"statistics table {name!r} must map categories to lists")
         st.affordances = {k: frozenset(v) for k, v in data.get("affordances", {}).items()}
         st.states = {k: frozenset(v) for k, v in data.get("states", {}).items()}
+        posts = data.get("posts", [])
+        if not isinstance(posts, list) or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p)
+            for p in posts
+        ):
+            raise TypeError("statistics table 'posts' must list [verb, postcondition] pairs")
+        st.posts = [(v, parse_postcondition(p)) for v, p in posts]
         return st
+
+    # ------------------------------------------------------------------ overlap estimates
+
+    def _indices(self) -> dict[str, OverlapIndex]:
+        if self._overlap is None:
+            verbs = [v for v, _ in self.posts]
+            cats = [post_categories(p) for _, p in self.posts]
+            self._overlap = {
+                fam: OverlapIndex([family_keys(fam, p) for _, p in self.posts], verbs, cats)
+                for fam in FAMILIES
+            }
+        return self._overlap
+
+    def neighbours(self, verb: str) -> tuple[tuple[str, float], ...]:
+        """Known verbs of the same kind as the unseen ``verb`` (WordNet), with weights."""
+        if verb not in self._near:
+            from envlex.language.verb_neighbours import neighbours
+
+            known = [v for v, n in self.n_verb.items() if n > 0]
+            self._near[verb] = neighbours(verb, known) if verb else ()
+        return self._near[verb]
+
+    def overlap(
+        self, family: str, keys: frozenset[str], cats: frozenset[str], verb: str | None
+    ) -> float:
+        """Expected Jaccard of ``keys`` with the training postconditions of ``verb`` (all when
+        ``None``); concrete families count only postconditions sharing a category with
+        ``cats`` when unconditioned. An unseen verb borrows from its WordNet neighbours and,
+        with weight :data:`BACKOFF_WEIGHT`, from all verbs."""
+        memo_key = (family, verb, keys, cats if verb is None else None)
+        found = self._memo.get(memo_key)
+        if found is not None:
+            return found
+        index = self._indices()[family]
+        restrict = cats if family.startswith("c") else None
+        if verb is None:
+            val = index.expected_jaccard(keys, index.rows(None, restrict))
+        elif self.n_verb.get(verb, 0) > 0:
+            val = index.expected_jaccard(keys, index.rows(verb))
+        else:
+            total = BACKOFF_WEIGHT * self.overlap(family, keys, cats, None)
+            weight = BACKOFF_WEIGHT
+            for u, w in self.neighbours(verb):
+                total += w * self.overlap(family, keys, cats, u)
+                weight += w
+            val = total / weight
+        self._memo[memo_key] = val
+        return val
+
+
+# --------------------------------------------------------------------------- overlap keys
+
+
+def post_categories(post: frozenset[Literal]) -> frozenset[str]:
+    """The categories of the objects a postcondition is about (a state's object only)."""
+    return frozenset(
+        _category(x)
+        for lit in post
+        for x in (lit.atom.args[:1] if lit.atom.pred == "state" else lit.atom.args)
+        if x not in CONSTANTS
+    )
+
+
+def family_keys(family: str, post: frozenset[Literal]) -> frozenset[str]:
+    """The keys of one family: ``c1``/``a1`` concrete/abstract literals, ``c2``/``a2`` pairs."""
+    if family == "c1":
+        return frozenset(concrete_key(x) for x in post)
+    if family == "a1":
+        return frozenset(abstract_key(x) for x in post)
+    # the pair keys are canonical in order, so unsorted pairs give the same set
+    pairs = itertools.combinations(post, 2) if len(post) <= _MAX_PAIR_LITERALS else _pairs(post)
+    if family == "c2":
+        return frozenset(concrete_pair_key(a, b) for a, b in pairs)
+    return frozenset(abstract_pair_key(a, b) for a, b in pairs)
+
+
+#: Key families of the overlap estimates: concrete/abstract pairs of literals.
+FAMILIES: tuple[str, ...] = ("c2", "a2")
+
+#: Weight of the all-verb estimate when an unseen verb borrows from its neighbours.
+BACKOFF_WEIGHT = 1.0

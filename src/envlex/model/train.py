@@ -2,21 +2,14 @@
 
 The training ids are split by :func:`~envlex.world.veil.tuning_split` into a 90% *fit* part
 and a 10% *tuning* part (same seed everywhere). From the fit part: the lexicon (Section 6),
-the feature statistics and the grounder. From the tuning part: the CRF weights (Section 8).
-
-Gold z for a tuning clause is extracted from its demonstration: the changed postcondition
-of its aligned segment, generalized into an entry whose mapping names the demonstrated
-objects. Its candidates are those inference would see (lexicon instantiations and search
-forms) generated with a fixed *candidate-generation prior* (``PRIOR_WEIGHTS``, since θ is
-still 0 then); every candidate grounding to the demonstrated postcondition counts as gold, and
-when none does the gold form itself joins the candidates.
+the feature statistics and the grounder. From the tuning part: the CRF weights (Section 8),
+from the instances :mod:`envlex.model.tuning` builds.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -25,62 +18,55 @@ from typing import Any
 import numpy as np
 
 from envlex.errors import InputError
-from envlex.language.grounding import Grounder, GroundingContext
+from envlex.language.grounding import Grounder
 from envlex.model import crf
-from envlex.model.features import (
-    FEATURE_NAMES,
-    INDEX,
-    N_FEATURES,
-    ClauseContext,
-    FeatureStats,
-    env_mask,
-    features,
+from envlex.model.features import FEATURE_NAMES, N_FEATURES, FeatureStats, env_mask
+from envlex.model.inference import Components, InferenceConfig
+from envlex.model.tuning import (
+    PRIOR_WEIGHTS,
+    SOFT_POWER,
+    TuningClause,
+    build_instances,
+    gold_form,
+    outcome_gold,
+    prior_weights,
+    train_jobs,
 )
-from envlex.model.inference import (
-    Components,
-    InferenceConfig,
-    Scored,
-    candidates,
-    recent_objects,
-)
-from envlex.protocols import Lexicon, TextCorpus
+from envlex.planning.realize import DemonstrationIndex
+from envlex.planning.style import Style, learn_style
+from envlex.protocols import TextCorpus
 from envlex.semantics.lexicon import Lexicon as CountedLexicon
-from envlex.semantics.logical_form import LogicalForm
-from envlex.world.environment import Literal
 from envlex.world.realign import realign_parts, realigned
 from envlex.world.veil import Example
 
 #: Builds the inference collaborators around a fitted grounder.
 ComponentsFactory = Callable[[Grounder], Components]
 
+__all__ = [
+    "PRIOR_WEIGHTS",
+    "SOFT_POWER",
+    "ComponentsFactory",
+    "Model",
+    "TrainConfig",
+    "TuningClause",
+    "build_instances",
+    "gold_form",
+    "load_or_train",
+    "model_key",
+    "outcome_gold",
+    "prior_weights",
+    "train_cached",
+    "train_model",
+]
+
 #: Steps tried by ``step = "auto"`` (the paper's 0.005 first).
 STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
-
-#: Exponent of the Jaccard index in the soft target of ``gold = "soft"``.
-SOFT_POWER = 2.0
 
 #: Gold modes tried by ``gold = "auto"`` (held-out choice on the tuning split).
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 2
-
-#: Weights used to rank candidates while θ is not learned yet (only for the tuning split).
-PRIOR_WEIGHTS: dict[str, float] = {
-    "obj_precision": 1.0,
-    "obj_recall": 1.0,
-    "p_atom_abs_verb": 1.0,
-    "p_pair_abs_verb": 1.0,
-    "anchor_similarity": 1.0,
-    "relation_consistency": 1.0,
-}
-
-
-def prior_weights() -> np.ndarray:
-    w = np.zeros(N_FEATURES)
-    for k, v in PRIOR_WEIGHTS.items():
-        w[INDEX[k]] = v
-    return w
+MODEL_VERSION = 3
 
 
 @dataclass(frozen=True)
@@ -94,9 +80,11 @@ class TrainConfig:
     # is step = 0.005 on the average.
     step: float | str = "auto"
     folds: int = 2
-    # "closest", "exact", "soft" (see build_instances) or "auto": the mode of GOLD_MODES
-    # whose held-out score (as for step = "auto") is highest
+    # "closest", "exact", "soft", "outcome" (see build_instances) or "auto": the mode of
+    # GOLD_MODES whose held-out score (as for step = "auto") is highest
     gold: str = "closest"
+    # also tune on every clause as if its verb were new (see build_instances' hidden_stats)
+    unseen_verbs: bool = False
     # true: train on the corpus seen through envlex.world.realign (unaligned clauses get the
     # demonstrated actions no clause covers); "fit" / "tune": only that part of the training
     # texts (lexicon, statistics and grounder / CRF); part of the model cache key
@@ -112,13 +100,17 @@ class TrainConfig:
 @dataclass
 class Model:
     """A trained model: lexicon, feature statistics and the CRF weights (with and without the
-    environment features)."""
+    environment features); ``demos`` (each entry's demonstrated actions, by entry origin) and
+    ``style`` (the plan style counted in the fit texts' demonstrations) serve the envlex
+    system's realization and learned plan style."""
 
     lexicon: CountedLexicon
     stats: FeatureStats
     weights: np.ndarray
     weights_no_env: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
+    demos: DemonstrationIndex | None = None
+    style: Style | None = None
 
     @property
     def train_verbs(self) -> frozenset[str]:
@@ -133,6 +125,8 @@ class Model:
             "lexicon": self.lexicon.to_json(),
             "stats": self.stats.to_json(),
             "meta": self.meta,
+            "demos": self.demos.to_json() if self.demos is not None else None,
+            "style": self.style.to_json() if self.style is not None else None,
         }
 
     @classmethod
@@ -152,6 +146,8 @@ class Model:
             _weights(data, "weights"),
             _weights(data, "weights_no_env"),
             dict(data.get("meta", {})),
+            DemonstrationIndex.from_json(data["demos"]) if data.get("demos") else None,
+            Style.from_json(data["style"]) if data.get("style") else None,
         )
 
 
@@ -163,134 +159,6 @@ def _weights(data: dict[str, Any], key: str) -> np.ndarray:
     if not np.all(np.isfinite(vec)):
         raise TypeError(f"{key!r} holds a number that is not finite (NaN or infinity)")
     return vec
-
-
-# --------------------------------------------------------------------------- tuning data
-
-
-def gold_form(verb: str, post: frozenset[Literal]) -> LogicalForm:
-    """The gold logical form of a demonstrated postcondition (unanchored, mapped to its objects)."""
-    return LogicalForm.from_postcondition(verb, post, anchored=False, source="search")
-
-
-@dataclass(frozen=True)
-class TuningClause:
-    """One tuning clause with its candidates (the gold ones marked) before featurization."""
-
-    example_id: int
-    index: int
-    cands: tuple[Scored, ...]
-    gold: tuple[bool, ...]
-    gold_added: bool
-
-
-def build_instances(
-    tune_examples: Sequence[Example],
-    lexicon: Lexicon,
-    stats: FeatureStats,
-    comp: Components,
-    cfg: InferenceConfig,
-    progress: bool = False,
-    gold: str = "exact",
-) -> tuple[list[crf.PLInstance], dict[str, Any]]:
-    """Pseudolikelihood instances of the tuning split, and counts describing them.
-
-    ``gold="exact"``: the gold z is the demonstrated postcondition (joining the candidates
-    when none of them grounds to it). ``gold="closest"``: when no candidate is exact, the
-    candidates with the highest Jaccard index against the demonstration (if above 0) are gold.
-    """
-    from envlex.language.lexical import verb_key
-    from envlex.semantics.lexicon import training_instances
-    from envlex.world.outcome import jaccard
-
-    prior = prior_weights()
-    out: list[crf.PLInstance] = []
-    info: dict[str, Any] = {
-        "clauses": 0,
-        "gold_in_candidates": 0,
-        "candidates": 0,
-        "best_jaccard_sum": 0.0,
-        "groups": [],
-    }
-    examples = list(tune_examples)
-    bar = _progress(examples, "tuning candidates", progress)
-    for ex in bar:
-        seq = [t for t in training_instances([ex]) if t.postcondition]
-        golds = [gold_form(t.verb, t.postcondition) for t in seq]
-        recents = [
-            recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
-            for t in seq
-        ]
-        ctxs = [
-            ClauseContext(
-                t.clause, t.before, comp.grounder, _gctx(comp, r), verb_key(t.clause.verb)
-            )
-            for t, r in zip(seq, recents, strict=True)
-        ]
-        for i, t in enumerate(seq):
-            prev_gold = golds[i - 1] if i else None
-            prev_clause = seq[i - 1].clause if i else None
-            ranked, _, _ = candidates(
-                t.clause,
-                prev_clause,
-                t.before,
-                prev_gold,
-                lexicon,
-                stats,
-                prior,
-                comp,
-                cfg,
-                recents[i],
-            )
-            forms = [(c.form, c.source) for c in ranked]
-            quality = [jaccard(f.postcondition, t.postcondition) for f, _ in forms]
-            best = max(quality, default=0.0)
-            if best == 1.0:
-                info["gold_in_candidates"] += 1
-                gold_mask = [q == 1.0 for q in quality]
-            elif gold == "closest" and best > 0.0:
-                # the candidates nearest the demonstration stand in for it
-                gold_mask = [q == best for q in quality]
-            else:
-                forms.append((golds[i], "search"))
-                quality.append(1.0)
-                gold_mask = [False] * (len(forms) - 1) + [True]
-            info["best_jaccard_sum"] += best
-            rows = []
-            for f, source in forms:
-                vec = features(f, ctxs[i], stats, prev_gold, source)
-                if i + 1 < len(seq):  # the next clause's features see this candidate as z_{i-1}
-                    vec = vec + features(golds[i + 1], ctxs[i + 1], stats, f, "search")
-                rows.append(vec)
-            qa = np.asarray(quality)
-            out.append(
-                crf.PLInstance(
-                    np.vstack(rows),
-                    np.asarray(gold_mask, dtype=bool),
-                    qa,
-                    np.asarray([k < len(ranked) for k in range(len(forms))]),
-                    # soft target (gold="soft"): every candidate in proportion to its
-                    # Jaccard with the demonstration, squared to favour the closest
-                    qa**SOFT_POWER if gold == "soft" else None,
-                )
-            )
-            info["clauses"] += 1
-            info["candidates"] += len(forms)
-            info["groups"].append(ex.id)
-    return out, info
-
-
-def _gctx(comp: Components, recent: tuple[str, ...]) -> GroundingContext:
-    make = comp.grounding_context or GroundingContext
-    return make(recent=recent)
-
-
-def _progress(items: Sequence[Any], desc: str, enabled: bool) -> Any:
-    if not enabled or not sys.stderr.isatty():
-        return items
-    from tqdm import tqdm
-
-    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
 
 
 # --------------------------------------------------------------------------- training
@@ -315,9 +183,31 @@ def train_model(
     instances = training_instances(list(fit_examples))
     lexicon = induce_lexicon(instances)
     stats = FeatureStats.from_examples(list(fit_examples))
-    modes = GOLD_MODES if tcfg.gold == "auto" else (tcfg.gold,)
-    base = "exact" if modes == ("exact",) else "closest"
-    pl, info = build_instances(tune_examples, lexicon, stats, comp, icfg, progress, base)
+    modes: tuple[str, ...] = GOLD_MODES if tcfg.gold == "auto" else (tcfg.gold,)
+    base = modes[0] if modes in (("exact",), ("outcome",)) else "closest"
+    hidden: dict[str, FeatureStats] = {}
+
+    def hidden_stats(verb: str) -> FeatureStats:
+        if verb not in hidden:
+            hidden[verb] = FeatureStats.without_verb(list(fit_examples), verb, stats.states)
+        return hidden[verb]
+
+    if tcfg.unseen_verbs:  # computed before forking, so the workers share them
+        for ex in tune_examples:
+            for t in training_instances([ex]):
+                if t.postcondition and lexicon.entries(t.verb):
+                    hidden_stats(t.verb)
+    pl, info = build_instances(
+        tune_examples,
+        lexicon,
+        stats,
+        comp,
+        icfg,
+        progress,
+        base,
+        jobs=train_jobs(),
+        hidden_stats=hidden_stats if tcfg.unseen_verbs else None,
+    )
     groups = info.pop("groups")
     steps = STEP_CANDIDATES if tcfg.step == "auto" else (float(tcfg.step),)
     selection: dict[str, float] = {}
@@ -351,14 +241,18 @@ def train_model(
         "step": step,
         "step_selection": selection,
     }
-    return Model(lexicon, stats, full.weights, no_env.weights, meta)
+    from envlex.semantics.demonstrations import clause_segments, demonstration_index
+
+    demos = demonstration_index(instances)
+    style = learn_style(clause_segments(list(fit_examples)))
+    return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style)
 
 
 def _with_gold(instances: Sequence[crf.PLInstance], mode: str) -> list[crf.PLInstance]:
     """The instances (built with ``gold="closest"``) under gold mode ``mode``."""
     from dataclasses import replace
 
-    if mode in ("closest", "exact"):
+    if mode in ("closest", "exact", "outcome"):
         return list(instances)
     if mode == "soft":
         return [
@@ -417,8 +311,25 @@ def _code_digest() -> str:
     return h.hexdigest()
 
 
-def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str:
-    """A short hash of everything a trained model depends on (for the on-disk cache)."""
+def corpus_split(
+    fit_ids: Sequence[int], tune_ids: Sequence[int], test_ids: Sequence[int] = ()
+) -> dict[str, list[int]]:
+    """The corpus split a model is trained on, as stored in its ``meta`` and its cache key."""
+    return {
+        "fit": sorted(int(i) for i in fit_ids),
+        "tune": sorted(int(i) for i in tune_ids),
+        "test": sorted(int(i) for i in test_ids),
+    }
+
+
+def model_key(
+    config: dict[str, Any],
+    seed: int,
+    grounder_name: str = "",
+    split: dict[str, list[int]] | None = None,
+) -> str:
+    """A short hash of everything a trained model depends on (for the on-disk cache),
+    the corpus split (fit, tune and test ids) included."""
     table = {k: v for k, v in config.get("model", {}).items() if k not in INFERENCE_ONLY}
     inference = {
         k: v
@@ -433,6 +344,7 @@ def model_key(config: dict[str, Any], seed: int, grounder_name: str = "") -> str
             "train": asdict(TrainConfig.from_config(config.get("model", {}))),
             "seed": seed,
             "grounder": grounder_name,
+            "split": split,
             "code": _code_digest(),
         },
         sort_keys=True,
@@ -457,8 +369,22 @@ def load_or_train(
 
     seed = int(config.get("seed", 13))
     fit_ids, tune_ids = tuning_split(corpus.train_ids, seed)
-    path = Path(cache_dir) / f"model-{model_key(config, seed)}.json" if cache_dir else None
+    path = model_path(corpus, config, cache_dir)
     return train_cached(corpus, fit_ids, tune_ids, config, comp_factory, path, progress)
+
+
+def model_path(
+    corpus: TextCorpus, config: dict[str, Any], cache_dir: str | Path | None
+) -> Path | None:
+    """The cache file :func:`load_or_train` reads and writes (``None`` without a cache)."""
+    from envlex.world.veil import tuning_split
+
+    if not cache_dir:
+        return None
+    seed = int(config.get("seed", 13))
+    fit_ids, tune_ids = tuning_split(corpus.train_ids, seed)
+    split = corpus_split(fit_ids, tune_ids, getattr(corpus, "test_ids", ()))
+    return Path(cache_dir) / f"model-{model_key(config, seed, split=split)}.json"
 
 
 def train_cached(
@@ -471,11 +397,17 @@ def train_cached(
     progress: bool = False,
 ) -> tuple[Model, Grounder]:
     """Train on ``fit_ids`` (lexicon, statistics, grounder) and ``tune_ids`` (CRF), reading
-    the model from ``path`` when a valid copy is there and writing it there otherwise."""
+    the model from ``path`` when a valid copy is there and writing it there otherwise.
+
+    A cached model trained on another corpus split (its stored fit, tune or test ids differ
+    from these) is retrained, not reused."""
+    split = corpus_split(fit_ids, tune_ids, getattr(corpus, "test_ids", ()))
     if path is not None and path.is_file():
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
-            return Model.from_json(data["model"]), Grounder.from_json(data["grounder"])
+            model = Model.from_json(data["model"])
+            if model.meta.get("split") == split:
+                return model, Grounder.from_json(data["grounder"])
         except (OSError, ValueError, KeyError, TypeError, AttributeError, InputError):
             pass  # a stale or damaged cache file is rebuilt (InputError: a bad lexicon entry)
     fit_on, tune_on = realign_parts(TrainConfig.from_config(config.get("model", {})).realign)
@@ -484,6 +416,7 @@ def train_cached(
     comp = comp_factory(grounder)
     tune = realigned(corpus, tune_on).examples(tune_ids)
     model = train_model(fit, tune, comp, config.get("model", {}), progress)
+    model.meta["split"] = split
     if path is not None:
         from envlex.files import write_atomic
 

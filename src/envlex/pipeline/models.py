@@ -21,7 +21,7 @@ from envlex.errors import InputError
 from envlex.language.grounding import Grounder
 from envlex.model.inference import Components
 from envlex.model.store import StoredModel, load_model
-from envlex.model.train import load_or_train, model_key
+from envlex.model.train import load_or_train, model_path
 from envlex.protocols import Simulator
 from envlex.world.demo_set import DEMO_DIR, DemoCorpus, demo_corpus
 from envlex.world.veil import Corpus, find_corpus, load_corpus
@@ -79,10 +79,11 @@ def model_cache_dir(config: Mapping[str, Any], trained_on: Mapping[str, Any]) ->
     return base / h.hexdigest()[:12]
 
 
-def cached_model_path(config: Mapping[str, Any], directory: Path) -> Path:
+def cached_model_path(corpus: TrainingCorpus, config: Mapping[str, Any], directory: Path) -> Path:
     """The file :func:`envlex.model.train.load_or_train` reads and writes for ``config``."""
-    seed = int(config.get("seed", 13))
-    return directory / f"model-{model_key(dict(config), seed)}.json"
+    path = model_path(corpus, dict(config), directory)
+    assert path is not None  # a directory was given
+    return path
 
 
 def train_stored(
@@ -96,7 +97,7 @@ def train_stored(
 ) -> tuple[StoredModel, bool]:
     """Train (or read from the cache) a model on ``corpus``: ``(StoredModel, from_cache)``."""
     directory = model_cache_dir(config, trained_on) if cache else None
-    cached = directory is not None and cached_model_path(config, directory).is_file()
+    cached = directory is not None and cached_model_path(corpus, config, directory).is_file()
 
     def components(grounder: Grounder) -> Components:
         sim = simulator
@@ -104,7 +105,13 @@ def train_stored(
             from envlex.world.simulator import default_simulator
 
             sim = default_simulator()
-        return Components(grounder=grounder, planner=None, simulator=sim)
+        # the planner is used only by the training option gold = "outcome"; passing it keeps
+        # the cached model the same whichever command trained it
+        from envlex.planning.planners import make_planner
+
+        return Components(
+            grounder=grounder, planner=make_planner(None, dict(config)), simulator=sim
+        )
 
     model, grounder = load_or_train(
         corpus, dict(config), components, cache_dir=directory, progress=progress

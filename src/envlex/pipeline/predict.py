@@ -40,11 +40,14 @@ def text_input(ex: Example) -> TextInput:
 
 
 def scores(ex: Example, pred: TextPrediction, simulator: Simulator) -> dict[str, float]:
-    """IED and END (×100) of a prediction against the example's demonstration."""
+    """IED and END (×100) of a prediction against the example's demonstration, END as
+    ``make eval`` scores it: against the *simulated* demonstration (the demonstrated actions
+    run by the same simulator), not the recorded final state."""
     final = simulator.run(ex.demo.initial, pred.actions).env
+    gold_final = simulator.run(ex.demo.initial, ex.demo.actions).env
     return {
         "ied": 100 * ied(pred.actions, ex.demo.actions),
-        "end": 100 * end(ex.demo.initial, final, ex.demo.final),
+        "end": 100 * end(ex.demo.initial, final, gold_final),
     }
 
 

@@ -9,14 +9,29 @@ chosen logical form can be carried out the way it was demonstrated
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 from envlex.language.lexical import verb_key
 from envlex.planning.realize import DemonstrationIndex, Realization, realize
 from envlex.planning.solve import GoalSolver
 from envlex.semantics.lexicon import Lexicon, TrainingInstance
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition, generalize
+from envlex.world.action import Action
 from envlex.world.environment import Environment
+from envlex.world.veil import Example
+
+
+def clause_segments(examples: Sequence[Example]) -> list[list[tuple[Environment, Action]]]:
+    """The demonstrated segment of every aligned clause: ``(environment before, action)``
+    pairs (what :func:`envlex.planning.style.learn_style` counts)."""
+    out = []
+    for ex in examples:
+        envs = ex.demo.environments
+        for i, cc in enumerate(ex.clauses):
+            _, actions, _ = ex.segment(i)
+            start = min(cc.start, len(envs) - 1)
+            out.append([(envs[start + j], a) for j, a in enumerate(actions)])
+    return [s for s in out if s]
 
 
 def demonstration_index(instances: Iterable[TrainingInstance]) -> DemonstrationIndex:

@@ -1,0 +1,42 @@
+"""The new-verb protocol (``envlex new-verbs``) on one pipeline's planner and simulator.
+
+Each verb with enough aligned clauses in the dev split's fit part is hidden in turn and its
+dev clauses predicted (see :mod:`envlex.evaluation.new_verbs`); training texts only.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from envlex.config import cache_dir
+from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
+from envlex.model.inference import Components
+from envlex.pipeline.core import Pipeline
+from envlex.world.veil import Corpus
+
+
+def new_verbs(
+    corpus: Corpus,
+    config: dict[str, Any],
+    *,
+    planner: str | None = None,
+    cache: bool = True,
+    min_clauses: int = 8,
+    variant: str = "full",
+    progress: bool = False,
+) -> NewVerbReport:
+    """The new-verb report of the dev model (trained or read from the model cache)."""
+    pipe = Pipeline.from_config(config, planner=planner)
+    start = time.perf_counter()
+    report = new_verb_report(
+        corpus,
+        pipe.config,
+        lambda g: Components(g, pipe.planner, pipe.simulator, planning=pipe.planning),
+        cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
+        min_clauses=min_clauses,
+        variant_weights=variant,
+        progress=progress,
+    )
+    report.meta["seconds"] = round(time.perf_counter() - start, 1)
+    return report
