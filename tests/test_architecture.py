@@ -26,6 +26,7 @@ LAYERS: dict[str, int] = {
     "config": 0,
     "errors": 0,
     "files": 0,
+    "workers": 0,
     "protocols": 0,
     "world": 1,
     "planning": 2,

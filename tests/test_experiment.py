@@ -110,7 +110,8 @@ def csv_without_seconds(path) -> list[list[str]]:
 
 def test_select_rows_order_parser_and_errors() -> None:
     assert [r.key for r in select_rows("full,chance")] == ["chance", "full"]
-    assert [r.key for r in select_rows(None)] == [r.key for r in ROWS]
+    assert [r.key for r in select_rows(None)] == [r.key for r in ROWS if r.default]
+    assert select_rows("envlex-style")[0].key == "envlex-style"  # by name only
     rows = select_rows("full,full-envlex", parser="envlex")
     assert [r.parser for r in rows] == ["envlex", "envlex"]
     assert select_rows("full")[0].parser == "corpus"
@@ -121,7 +122,7 @@ def test_select_rows_order_parser_and_errors() -> None:
 
 
 def test_paper_figures_in_table_order() -> None:
-    got = [(r.label.split(" (")[0], r.paper_ied, r.paper_end) for r in ROWS]
+    got = [(r.label.split(" (")[0], r.paper_ied, r.paper_end) for r in ROWS[:10]]
     assert got == [
         ("Chance", "0.3", "0.5"),
         ("Manually Defined Templates", "2.5", "1.8"),
@@ -134,6 +135,8 @@ def test_paper_figures_in_table_order() -> None:
         ("Full model", "", ""),
         ("Oracle: demonstrated postconditions", "", ""),
     ]
+    # rows beyond the paper carry no paper figures
+    assert all(not r.paper_ied and not r.paper_end for r in ROWS if r.key.startswith("envlex"))
 
 
 def test_writes_all_files_with_scores(tmp_path) -> None:

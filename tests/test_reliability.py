@@ -346,3 +346,29 @@ def test_json_for_a_text_without_clauses_and_escaped_text(
     res = envlex(*base, "--text", "hello \x1b[31mthere\u202e", cwd=work)
     assert "\x1b" not in res.stdout + res.stderr and "\\x1b" in res.stderr
     assert "\u202e" not in res.stdout + res.stderr
+
+
+def test_pool_workers_take_the_default_sigterm() -> None:
+    """A forked worker must not keep the CLI's SIGTERM → SystemExit handler: the pool's
+    terminate() would raise it inside the queue lock and hang the other workers."""
+    import multiprocessing as mp
+    import signal
+
+    from envlex.workers import pool_worker_init
+
+    def exit_on_term(signum: int, frame: object) -> None:
+        raise SystemExit(143)
+
+    old = signal.signal(signal.SIGTERM, exit_on_term)
+    try:
+        with mp.get_context("fork").Pool(1, initializer=pool_worker_init) as pool:
+            handlers = pool.apply(_worker_handlers)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert handlers == (int(signal.SIG_DFL), int(signal.SIG_IGN))
+
+
+def _worker_handlers() -> tuple[int, int]:
+    import signal
+
+    return int(signal.getsignal(signal.SIGTERM)), int(signal.getsignal(signal.SIGINT))

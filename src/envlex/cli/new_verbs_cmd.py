@@ -44,6 +44,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="CRF weights to rank with (default: full)",
     )
     p.add_argument(
+        "--backoff",
+        action="store_true",
+        help="the envlex system's verb back-off: a hidden verb also gets the lexicon entries "
+        "of its nearest known verbs (WordNet)",
+    )
+    p.add_argument(
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"
     )
     p.add_argument(
@@ -68,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         min_clauses=args.min_clauses,
         variant=args.variant,
         progress=not args.quiet,
+        backoff=args.backoff,
     )
     if args.json:
         print(json.dumps(report.to_json(), indent=2, sort_keys=True))

@@ -50,8 +50,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--variant",
         default="full",
-        choices=("full", "train-only", "test-only", "no-env"),
-        help="model variant of Table 3 (default: full)",
+        choices=(
+            "full",
+            "train-only",
+            "test-only",
+            "no-env",
+            "envlex",
+            "envlex-style",
+            "envlex-backoff",
+            "envlex-realize",
+            "envlex-realign",
+        ),
+        help="model variant of Table 3, or the envlex system, or envlex with one part "
+        "([envlex] table) flipped (default: full)",
     )
     p.add_argument("--limit", type=int, metavar="K", help="with --all: only the first K test texts")
     p.add_argument(

@@ -126,6 +126,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "no actions and the report says so (default: [run] time_limit, 45; 0: no limit)",
     )
     p.add_argument(
+        "--system",
+        choices=("envlex", "paper"),
+        help="envlex (the paper's full model with the [envlex] parts) or paper (the paper's "
+        "full model); default: [run] system, envlex",
+    )
+    p.add_argument(
         "--picture",
         metavar="FILE",
         help="write an SVG picture of the environment before and after, changes highlighted",
@@ -149,7 +155,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    overrides = {"run": {"time_limit": args.time_limit}} if args.time_limit is not None else {}
+    run_over: dict[str, object] = {}
+    if args.time_limit is not None:
+        run_over["time_limit"] = args.time_limit
+    if args.system is not None:
+        run_over["system"] = args.system
+    overrides = {"run": run_over} if run_over else {}
     config = load_config(getattr(args, "config", None), overrides)
     quiet = args.quiet or args.json
     env, source, text, corpus_clauses = resolve_input(args)

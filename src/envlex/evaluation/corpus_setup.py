@@ -15,11 +15,17 @@ from pathlib import Path
 from typing import Any
 
 from envlex.evaluation import baselines as b
-from envlex.evaluation.rows import MODEL_VARIANTS, Row
+from envlex.evaluation.rows import ENVLEX_ROWS, MODEL_VARIANTS, Row
 from envlex.evaluation.runner import EvalText
 from envlex.language.grounding import Grounder, GroundingContext
 from envlex.language.lexical import verb_key
 from envlex.language.parse import clauses_for
+from envlex.model.envlex_system import (
+    EnvlexParts,
+    make_envlex_system,
+    parts_for,
+    training_config,
+)
 from envlex.model.inference import Components
 from envlex.model.systems import make_model_system
 from envlex.model.train import Model, load_or_train
@@ -61,6 +67,7 @@ class CorpusSetup:
         self.seed = int(self.config.get("seed", 13))
         self.planning = PlanningConfig.from_config(self.config)
         self.timings: dict[str, float] = {}
+        self._envlex_models: dict[str, tuple[Model, Grounder]] = {}
 
     # ---------------------------------------------------------------- data
 
@@ -125,6 +132,26 @@ class CorpusSetup:
     def model(self) -> Model:
         return self._model_and_grounder[0]
 
+    def envlex_model(self, parts: EnvlexParts) -> tuple[Model, Grounder]:
+        """The model of the envlex systems with these parts (trained with ``[model] realign``
+        as they say, cached like the paper's model) and its grounder."""
+        key = f"envlex_model_realign_{parts.realign}"
+        if key not in self._envlex_models:
+            start = time.perf_counter()
+            self._envlex_models[key] = load_or_train(
+                self.corpus,
+                training_config(self.config, parts),
+                lambda g: Components(g, self.planner, self.simulator),
+                cache_dir=self.model_cache,
+                progress=self.progress,
+            )
+            self.timings[f"train_{key}"] = round(time.perf_counter() - start, 2)
+        return self._envlex_models[key]
+
+    @cached_property
+    def envlex_parts(self) -> EnvlexParts:
+        return EnvlexParts.from_config(self.config.get("envlex"))
+
     @cached_property
     def ubl_model(self) -> UBLModel:
         """UBL trained on the fit split, passes and rate chosen on the tuning split (cached
@@ -168,6 +195,11 @@ class CorpusSetup:
         _ = self.grounder
         if any(r.key == "ubl" for r in rows):
             _ = self.ubl_model
+        for r in rows:
+            if r.key in ENVLEX_ROWS:
+                self.envlex_model(parts_for(r.key, self.envlex_parts))
+            elif r.key == "oracle-realized":
+                self.envlex_model(self.envlex_parts)
 
     # ---------------------------------------------------------------- texts
 
@@ -211,6 +243,34 @@ class CorpusSetup:
         if row.key == "veil":
             return b.VeilSystem(
                 b.veil_templates(self.train_instances, self.binder), self.binder, self.simulator
+            )
+        if row.key in ENVLEX_ROWS:
+            parts = parts_for(row.key, self.envlex_parts)
+            model, grounder = self.envlex_model(parts)
+            return make_envlex_system(
+                row.key,
+                model,
+                self.planner,
+                self.simulator,
+                grounder,
+                self.config.get("model") or None,
+                planning=self.planning,
+                parts=self.envlex_parts,
+            )
+        if row.key == "oracle-realized":
+            from envlex.evaluation.oracle_realized import OracleSystem
+            from envlex.semantics.demonstrations import BodyIndex
+
+            model, _ = self.envlex_model(self.envlex_parts)
+            if model.demos is None:
+                raise ValueError("the envlex model carries no demonstrations")
+            examples = {ex.id: ex for ex in self.test_examples}
+            return OracleSystem(
+                "oracle-realized",
+                examples,
+                self.goal_solver,
+                forms=BodyIndex(model.lexicon),
+                index=model.demos,
             )
         if row.key == "oracle":
             from envlex.evaluation.oracle_realized import OracleSystem

@@ -268,10 +268,22 @@ def run_protocol(
     cfg: InferenceConfig,
     fit_examples: Sequence[Any],
     progress: Callable[[Iterable[Any]], Iterable[Any]] | None = None,
+    backoff: bool = False,
 ) -> NewVerbReport:
-    """Predict every case with its verb hidden and known (``progress`` wraps the loop)."""
+    """Predict every case with its verb hidden and known (``progress`` wraps the loop).
+
+    ``backoff``: the hidden verb also gets the entries of its nearest known verbs (the envlex
+    system's verb back-off, :class:`~envlex.semantics.backoff.VerbBackoff` over the lexicon
+    without it)."""
+    from envlex.model.envlex_system import BackoffEntries
+    from envlex.semantics.backoff import VerbBackoff
+
     cfg = replace(cfg, grow=False)
     hidden = {v: hide_verb(lexicon, stats, fit_examples, v) for v in verbs}
+    comps = {
+        v: replace(comp, extra_entries=BackoffEntries(VerbBackoff(lex))) if backoff else comp
+        for v, (lex, _) in hidden.items()
+    }
     report = NewVerbReport(tuple(verbs))
     items: Iterable[VerbCase] = progress(cases) if progress else cases
     for case in items:
@@ -279,7 +291,7 @@ def run_protocol(
         report.results.append(
             CaseResult(
                 case,
-                predict_case(case, lex_h, st_h, weights, comp, cfg),
+                predict_case(case, lex_h, st_h, weights, comps[case.verb], cfg),
                 predict_case(case, lexicon, stats, weights, comp, cfg),
             )
         )
@@ -295,6 +307,7 @@ def new_verb_report(
     min_clauses: int = MIN_CLAUSES,
     variant_weights: str = "full",
     progress: bool = False,
+    backoff: bool = False,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model."""
     from envlex.errors import InputError
@@ -322,6 +335,7 @@ def new_verb_report(
         cfg,
         fit_examples,
         _bar if progress and sys.stderr.isatty() else None,
+        backoff=backoff,
     )
     report.meta.update(
         seed=seed,
@@ -329,6 +343,7 @@ def new_verb_report(
         dev_texts=len(dev),
         min_clauses=min_clauses,
         weights=variant_weights,
+        backoff=backoff,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
     return report

@@ -17,6 +17,8 @@ class Row:
     paper_end: str = ""
     parser: str = "corpus"
     reproduced: bool = True
+    # run when no system is named (a row equal to another by construction is not)
+    default: bool = True
 
 
 #: Table 3 in the paper's order, plus the row for envlex's own parser and the planning ceiling
@@ -32,6 +34,22 @@ ROWS: tuple[Row, ...] = (
     Row("no-env", "Full model without environment features", "16.0", "16.6"),
     Row("full-envlex", "Full model (envlex parser)", parser="envlex"),
     Row("oracle", "Oracle: demonstrated postconditions"),
+    Row("envlex", "envlex (this project)"),
+    # with the default parts this is the full model's system: run it by name
+    Row("envlex-style", "envlex without learned plan style", default=False),
+    Row("envlex-backoff", "envlex with verb back-off"),
+    Row("envlex-realize", "envlex with realization from demonstrations"),
+    Row("envlex-realign", "envlex with re-aligned training clauses"),
+    Row("oracle-realized", "Oracle: demonstrated postconditions, realized from demonstrations"),
+)
+#: The envlex rows (:data:`envlex.model.envlex_system.ABLATIONS`); their labels name the
+#: default ``[envlex]`` parts, each ablation flipping one of them.
+ENVLEX_ROWS: tuple[str, ...] = (
+    "envlex",
+    "envlex-style",
+    "envlex-backoff",
+    "envlex-realize",
+    "envlex-realign",
 )
 ROW_KEYS: tuple[str, ...] = tuple(r.key for r in ROWS)
 MODEL_VARIANTS: dict[str, str] = {
@@ -53,13 +71,13 @@ CSV_COLUMNS: tuple[str, ...] = (
 
 
 def select_rows(spec: str | None, parser: str = "corpus") -> tuple[Row, ...]:
-    """The rows named in a comma list (all when empty), in table order; ``parser`` replaces
-    the corpus parse of every row but the envlex-parser one."""
+    """The rows named in a comma list (every default row when empty), in table order;
+    ``parser`` replaces the corpus parse of every row but the envlex-parser one."""
     if parser not in ("corpus", "envlex"):
         raise InputError(f"unknown parser {parser!r} (known: corpus, envlex)")
     wanted = [w.strip() for w in (spec or "").split(",") if w.strip()]
     unknown = [w for w in wanted if w not in ROW_KEYS]
     if unknown:
         raise InputError(f"unknown system(s) {', '.join(unknown)}; known: {', '.join(ROW_KEYS)}")
-    rows = [r for r in ROWS if not wanted or r.key in wanted]
+    rows = [r for r in ROWS if r.key in wanted or (not wanted and r.default)]
     return tuple(replace(r, parser=parser) if r.parser == "corpus" else r for r in rows)

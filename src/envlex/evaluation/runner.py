@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import multiprocessing as mp
 import queue as queue_mod
-import signal
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -25,6 +24,7 @@ from typing import Any
 from envlex.evaluation.metrics import Summary, TextScore, end, ied, summarize
 from envlex.evaluation.rows import ROW_KEYS, Row
 from envlex.protocols import Simulator, System
+from envlex.workers import pool_worker_init
 from envlex.world.action import Action
 from envlex.world.environment import Environment
 from envlex.world.instruction import TextInput, TextPrediction
@@ -142,7 +142,7 @@ def _run_texts(
 
 def _worker_init() -> None:
     # The parent handles Ctrl-C and terminates the pool; workers must not print tracebacks.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    pool_worker_init()
 
 
 def _worker_task(

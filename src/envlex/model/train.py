@@ -89,6 +89,10 @@ class TrainConfig:
     # demonstrated actions no clause covers); "fit" / "tune": only that part of the training
     # texts (lexicon, statistics and grounder / CRF); part of the model cache key
     realign: bool | str = False
+    # K > 1: also tune on the fit texts, cross-fitted: the texts of each of K folds get their
+    # candidates from the lexicon and statistics of the other folds' texts (as a test text
+    # gets them from texts other than itself); 0 or 1: the tuning split only
+    crossfit: int = 0
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -209,6 +213,12 @@ def train_model(
         hidden_stats=hidden_stats if tcfg.unseen_verbs else None,
     )
     groups = info.pop("groups")
+    if tcfg.crossfit > 1:
+        more, more_groups, crossfit_info = crossfit_instances(
+            list(fit_examples), tcfg.crossfit, comp, icfg, base, progress
+        )
+        pl, groups = list(pl) + more, list(groups) + more_groups
+        info["crossfit"] = crossfit_info
     steps = STEP_CANDIDATES if tcfg.step == "auto" else (float(tcfg.step),)
     selection: dict[str, float] = {}
     best_key: tuple[float, int] | None = None
@@ -246,6 +256,40 @@ def train_model(
     demos = demonstration_index(instances)
     style = learn_style(clause_segments(list(fit_examples)))
     return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style)
+
+
+def crossfit_instances(
+    fit_examples: Sequence[Example],
+    k: int,
+    comp: Components,
+    cfg: InferenceConfig,
+    gold: str,
+    progress: bool = False,
+) -> tuple[list[crf.PLInstance], list[Any], dict[str, Any]]:
+    """Tuning instances of the fit texts themselves: fold ``j`` of ``k`` (texts dealt in id
+    order) gets its candidates from a lexicon and statistics induced from the other folds.
+
+    The grounder stays the one fit on all fit texts (its ρ has seen these texts' alignments);
+    everything the candidates and the probability features are built from has not.
+    """
+    from envlex.semantics.lexicon import induce_lexicon, training_instances
+
+    ordered = sorted(fit_examples, key=lambda ex: ex.id)
+    out: list[crf.PLInstance] = []
+    groups: list[Any] = []
+    counts: dict[str, Any] = {"folds": k, "clauses": 0, "gold_in_candidates": 0}
+    for j in range(k):
+        held = [ex for n, ex in enumerate(ordered) if n % k == j]
+        rest = [ex for n, ex in enumerate(ordered) if n % k != j]
+        lexicon = induce_lexicon(training_instances(rest))
+        stats = FeatureStats.from_examples(rest)
+        pl, info = build_instances(held, lexicon, stats, comp, cfg, progress, gold, train_jobs())
+        out.extend(pl)
+        # fold texts are their own groups for the step choice (ids are unique across folds)
+        groups.extend(info.pop("groups"))
+        counts["clauses"] += info["clauses"]
+        counts["gold_in_candidates"] += info["gold_in_candidates"]
+    return out, groups, counts
 
 
 def _with_gold(instances: Sequence[crf.PLInstance], mode: str) -> list[crf.PLInstance]:

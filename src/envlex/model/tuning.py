@@ -110,7 +110,10 @@ def build_instances(
         if jobs > 1 and len(examples) > 1:
             import multiprocessing as mp
 
-            with mp.get_context("fork").Pool(min(jobs, len(examples))) as pool:
+            from envlex.workers import pool_worker_init
+
+            ctx = mp.get_context("fork")
+            with ctx.Pool(min(jobs, len(examples)), initializer=pool_worker_init) as pool:
                 parts = list(
                     _progress_iter(pool.imap(_text_instances, examples), len(examples), progress)
                 )

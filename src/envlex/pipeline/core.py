@@ -18,6 +18,7 @@ from typing import Any, TextIO
 
 from envlex.config import cache_dir, load_config
 from envlex.errors import InputError
+from envlex.model.envlex_system import ABLATIONS, EnvlexParts, make_envlex_system
 from envlex.model.store import StoredModel, read_document
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.pipeline.models import Note, Obtained, obtain_model, origin_lookup_for
@@ -53,6 +54,21 @@ def run_time_limit(config: Mapping[str, Any]) -> float | None:
     if value == float("inf"):
         return None
     return float(value) or None
+
+
+#: ``[run] system`` / ``envlex run --system``: name -> the system key it runs.
+RUN_SYSTEMS: Mapping[str, str] = {"envlex": "envlex", "paper": "full"}
+
+
+def run_system(config: Mapping[str, Any]) -> str:
+    """``[run] system`` (default ``envlex``), checked: the system key :meth:`Pipeline.run` uses."""
+    section = config.get("run")
+    value = section.get("system", "envlex") if isinstance(section, Mapping) else "envlex"
+    if value not in RUN_SYSTEMS:
+        raise InputError(
+            f"[run] system must be one of {', '.join(map(repr, RUN_SYSTEMS))}, not {value!r}"
+        )
+    return RUN_SYSTEMS[value]
 
 
 def parse_text(text: str, env: Environment) -> list[Clause]:
@@ -151,6 +167,8 @@ class Pipeline:
     progress: bool = False
     #: Seconds a :meth:`run` may take (``[run] time_limit``; ``None``: no limit).
     time_limit: float | None = None
+    #: The system :meth:`run` uses by default (``[run] system``: ``envlex`` or ``full``).
+    run_system: str = "envlex"
     _obtained: Obtained | None = field(default=None, repr=False)
     _system: System | None = field(default=None, repr=False)
     _lookup: Lookup | None = field(default=None, repr=False)
@@ -193,6 +211,7 @@ class Pipeline:
             note,
             progress,
             run_time_limit(cfg),
+            run_system(cfg),
         )
         return pipe.with_model(model) if isinstance(model, StoredModel) else pipe
 
@@ -225,10 +244,23 @@ class Pipeline:
             )
         return self._obtained
 
-    def system(self, variant: str = "full") -> ModelSystem:
-        """A fresh Table 3 model variant around the model (its own copy of the lexicon); each
-        clause's trace says how its planner calls ended (``planner_outcomes``)."""
+    def system(self, variant: str | None = None) -> ModelSystem:
+        """A fresh Table 3 model variant (or envlex system, :data:`ABLATIONS`) around the model
+        (its own copy of the lexicon); each clause's trace says how its planner calls ended
+        (``planner_outcomes``). Without ``variant``: the ``[run] system`` one."""
+        variant = variant or self.run_system
         stored = self.model().stored
+        if variant in ABLATIONS:
+            return make_envlex_system(
+                variant,
+                stored.model,
+                self.planner,
+                self.simulator,
+                stored.grounder,
+                self.config.get("model") or None,
+                planning=self.planning,
+                parts=EnvlexParts.from_config(self.config.get("envlex")),
+            )
         return make_model_system(
             variant,
             stored.model,
@@ -284,7 +316,7 @@ class Pipeline:
         timings["parse_s"] = time.perf_counter() - t
         if system is None:
             if self._system is None:
-                self._system = self.system("full")
+                self._system = self.system()
             system = self._system
         label = model_label or f"{obtained.stored.description}, {obtained.how}"
         with time_limit(self.time_limit):

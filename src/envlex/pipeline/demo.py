@@ -107,7 +107,7 @@ def run_demo(
     )
     if on_start:
         on_start(run)
-    system = pipe.system("full")
+    system = pipe.system()
     steps = []
     for k, ins in enumerate(instructions):
         if only is not None and k + 1 not in only:

@@ -25,6 +25,7 @@ def new_verbs(
     min_clauses: int = 8,
     variant: str = "full",
     progress: bool = False,
+    backoff: bool = False,
 ) -> NewVerbReport:
     """The new-verb report of the dev model (trained or read from the model cache)."""
     pipe = Pipeline.from_config(config, planner=planner)
@@ -37,6 +38,7 @@ def new_verbs(
         min_clauses=min_clauses,
         variant_weights=variant,
         progress=progress,
+        backoff=backoff,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     return report

@@ -20,6 +20,7 @@ from envlex.config import cache_dir
 from envlex.evaluation.metrics import end, ied, jaccard
 from envlex.language.lexical import verb_key
 from envlex.model.dev import clause_diagnostics, load_or_train_dev, summarize
+from envlex.model.envlex_system import ABLATIONS, EnvlexParts, parts_for, training_config
 from envlex.model.inference import Components
 from envlex.model.store import StoredModel
 from envlex.model.systems import ModelSystem
@@ -229,9 +230,13 @@ def predict_dev(
     """Train on the dev split's fit part, score its dev texts (see :mod:`envlex.model.dev`)."""
     pipe = Pipeline.from_config(config, planner=planner)
     t0 = time.perf_counter()
+    train_config = pipe.config
+    if variant in ABLATIONS:  # the envlex systems' model: trained as their parts say
+        parts = parts_for(variant, EnvlexParts.from_config(pipe.config.get("envlex")))
+        train_config = training_config(pipe.config, parts)
     model, grounder, dev = load_or_train_dev(
         corpus,
-        pipe.config,
+        train_config,
         lambda g: Components(g, pipe.planner, pipe.simulator),
         str(cache_dir(pipe.config, "models")) if cache else None,
         progress,

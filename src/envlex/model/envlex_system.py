@@ -1,0 +1,198 @@
+"""The envlex system: the paper's full model plus what the corpus offers beyond it.
+
+Each part is a switch of the ``[envlex]`` table, so its contribution can be measured alone
+(the ablation rows of Table 3):
+
+* ``realize`` — a chosen lexicon entry is carried out the way its training clause was
+  demonstrated (:func:`envlex.planning.realize.realize`: the demonstration instantiated under
+  the new mapping, simulated, used when it reaches the postcondition; else its longest valid
+  prefix and a plan for the rest; else a plan);
+* ``learned_style`` — plans are shaped by the plan style counted in the fit texts'
+  demonstrations (:mod:`envlex.planning.style`) instead of the two hand-written rules;
+* ``backoff`` — a verb without lexicon entries gets the entries of its nearest known verbs
+  (:class:`envlex.semantics.backoff.VerbBackoff`, WordNet relations) beside the search;
+* ``realign`` — the model is trained on re-aligned clause segments
+  (:mod:`envlex.world.realign`), which is the ``[model] realign`` training switch.
+
+The defaults were chosen on the development split of the training texts (``envlex predict
+--dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
+on; back-off, realization and re-alignment off (each cost IED or END there, back-off also on
+the new-verb protocol). The ranker is the paper's: the 16 features and the
+CRF trained as for the paper's rows.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from envlex.errors import InputError
+from envlex.model.systems import ModelSystem, make_model_system
+from envlex.model.train import Model
+from envlex.planning.planners import PlanResult, PlanStatus
+from envlex.planning.realize import DemonstrationIndex, How, realize
+from envlex.planning.shaping import LEARNED_STYLE
+from envlex.planning.solve import GoalSolver, PlanningConfig, Solution
+from envlex.protocols import Grounder, Planner, Simulator
+from envlex.semantics.backoff import VerbBackoff
+from envlex.semantics.logical_form import LexicalEntry, LogicalForm
+from envlex.world.environment import Environment
+from envlex.world.instruction import Clause
+
+
+@dataclass(frozen=True)
+class EnvlexParts:
+    """The switches of the envlex system (``[envlex]`` table)."""
+
+    realize: bool = False
+    learned_style: bool = True
+    backoff: bool = False
+    realign: bool = False
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
+        """Read the ``[envlex]`` table; an unknown key or a non-boolean is an error."""
+        cfg = dict(cfg or {})
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(cfg) - names)
+        if unknown:
+            raise InputError(
+                f"[envlex]: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}"
+            )
+        bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
+        if bad:
+            raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
+        return cls(**cfg)
+
+
+#: The envlex system and its ablations: system key -> the part it flips from the configured
+#: parts (``None``: as configured).
+ABLATIONS: Mapping[str, str | None] = {
+    "envlex": None,
+    "envlex-style": "learned_style",
+    "envlex-backoff": "backoff",
+    "envlex-realize": "realize",
+    "envlex-realign": "realign",
+}
+
+
+def parts_for(key: str, base: EnvlexParts) -> EnvlexParts:
+    """The parts of system ``key`` (one of :data:`ABLATIONS`): ``base`` with one part flipped."""
+    if key not in ABLATIONS:
+        raise InputError(f"unknown envlex system {key!r}; known: {', '.join(ABLATIONS)}")
+    flip = ABLATIONS[key]
+    return replace(base, **{flip: not getattr(base, flip)}) if flip else base
+
+
+def ablation_label(key: str, base: EnvlexParts) -> str:
+    """``envlex without learned style``, ``envlex with realization``, ... for a Table 3 row."""
+    flip = ABLATIONS[key]
+    if flip is None:
+        return "envlex (this project)"
+    names = {
+        "learned_style": "learned plan style",
+        "backoff": "verb back-off",
+        "realize": "realization from demonstrations",
+        "realign": "re-aligned training clauses",
+    }
+    return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
+
+
+def training_config(config: Mapping[str, Any], parts: EnvlexParts) -> dict[str, Any]:
+    """The configuration the envlex model is trained with: ``[model] realign`` from the parts
+    (left as it is when it already agrees, so the paper's model is shared when it can be)."""
+    from envlex.model.train import TrainConfig
+
+    model = dict(config.get("model") or {})
+    if bool(TrainConfig.from_config(model).realign) == parts.realign:
+        return dict(config)
+    return {**dict(config), "model": {**model, "realign": parts.realign}}
+
+
+#: The training clause an entry's origin names (``train 12#3``), also at the end of a
+#: back-off entry's origin (``verb 'nuke' backed off to 'microwave' (...), train 12#3``).
+_TRAIN_ORIGIN = re.compile(r"train \d+#\d+$")
+
+
+def demonstration_origin(origin: str) -> str:
+    """The ``train N#M`` part of an entry origin, or ``""``."""
+    m = _TRAIN_ORIGIN.search(origin)
+    return m.group(0) if m else ""
+
+
+@dataclass(frozen=True)
+class Realizer:
+    """Carries out a chosen form by its entry's demonstration (``Components.execute``)."""
+
+    index: DemonstrationIndex
+    solver: GoalSolver
+
+    def __call__(self, env: Environment, form: LogicalForm) -> Solution:
+        """The realization as a :class:`Solution` whose ``message`` says how it was made."""
+        demo = self.index.get(demonstration_origin(form.entry.origin))
+        subst = demo.substitution(dict(form.mapping)) if demo else {}
+        r = realize(env, demo, subst, form.postcondition, self.solver)
+        if r.how in (How.PLANNED, How.FAILED):
+            assert r.solution is not None  # realize planned
+            return replace(r.solution, message=r.solution.message or r.describe())
+        result = (
+            r.solution.result
+            if r.solution is not None
+            else PlanResult(PlanStatus.SOLVED, (), "realized", 0.0)
+        )
+        return Solution(
+            PlanStatus.SOLVED,
+            r.actions,
+            result,
+            r.solution.problem if r.solution is not None else "",
+            verified=True,
+            final=r.final,
+            message=r.describe(),
+        )
+
+
+@dataclass(frozen=True)
+class BackoffEntries:
+    """``Components.extra_entries``: the back-off entries of a clause, tagged with their origin."""
+
+    backoff: VerbBackoff
+
+    def __call__(self, clause: Clause) -> Sequence[LexicalEntry]:
+        return [b.tagged() for b in self.backoff.entries(clause)]
+
+
+def make_envlex_system(
+    key: str,
+    model: Model,
+    planner: Planner,
+    simulator: Simulator,
+    grounder: Grounder,
+    config: Mapping[str, Any] | None = None,
+    *,
+    planning: PlanningConfig | None = None,
+    parts: EnvlexParts | None = None,
+) -> ModelSystem:
+    """The envlex system ``key`` (:data:`ABLATIONS`) around a model trained with
+    :func:`training_config` of the same parts; ``config`` is the ``[model]`` table."""
+    chosen = parts_for(key, parts or EnvlexParts())
+    planning = planning or PlanningConfig()
+    style = model.style if chosen.learned_style else None
+    if chosen.learned_style:
+        if style is None:
+            raise InputError("the model has no learned plan style (retrain it)")
+        planning = replace(planning, shaping=(LEARNED_STYLE,))
+    solver = GoalSolver(planner, simulator, planning, style=style)
+    extra: dict[str, Any] = {"solve": solver}
+    if chosen.realize:
+        if model.demos is None:
+            raise InputError("the model has no demonstrations to realize (retrain it)")
+        extra["execute"] = Realizer(model.demos, solver)
+    system = make_model_system(
+        "full", model, planner, simulator, grounder, config, planning=planning, **extra
+    )
+    if chosen.backoff:
+        system.comp.extra_entries = BackoffEntries(VerbBackoff(system.lexicon))
+    system.name = key
+    return system

@@ -1,0 +1,18 @@
+"""Forked worker processes (tuning instances, evaluation): what they inherit and must not.
+
+The CLI turns SIGTERM into ``SystemExit`` so the parent can end its planner processes and
+write what it has; a pool worker that inherited that handler raises ``SystemExit`` inside
+the pool's queue lock when the pool terminates it, and the other workers then wait for that
+lock forever (the parent with them). Workers take the default SIGTERM and ignore Ctrl-C,
+which the parent handles.
+"""
+
+from __future__ import annotations
+
+import signal
+
+
+def pool_worker_init() -> None:
+    """Initializer of every ``multiprocessing.Pool`` envlex starts."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
