@@ -39,8 +39,13 @@ screenshot: setup
 	$(BIN)/python -m pytest -q tests/test_browser.py -k page
 	cp build/screenshots/serve-page.png docs/serve-page.png
 
+# Table 3, then (when VEIL-500 is found) the new-verb protocol on the training texts' dev split.
 eval: setup
 	$(BIN)/envlex eval
+	@if $(BIN)/envlex corpus check --quiet >/dev/null 2>&1; then \
+		echo "envlex new-verbs (training texts only; docs/model.md):"; \
+		$(BIN)/envlex new-verbs --quiet; \
+	fi
 
 demo: setup
 	$(BIN)/envlex demo

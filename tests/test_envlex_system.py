@@ -124,3 +124,18 @@ def test_envlex_rows_on_a_test_text(corpus) -> None:  # noqa: ANN001
     default = setup.system(select_rows("envlex")[0])
     assert default.comp.extra_entries is None and default.comp.execute is None
     assert default.comp.planning.shaping == ("learned_style",)
+
+
+def test_shipped_configuration_states_the_defaults() -> None:
+    """data/envlex.toml spells out the [envlex] parts and [run] system the code defaults to."""
+    import tomllib
+
+    from envlex.config import PROJECT_ROOT
+    from envlex.pipeline.core import run_system
+
+    data = tomllib.loads((PROJECT_ROOT / "data" / "envlex.toml").read_text(encoding="utf-8"))
+    assert EnvlexParts.from_config(data["envlex"]) == EnvlexParts()
+    assert run_system(data) == run_system({}) == "envlex"
+    assert run_system({"run": {"system": "paper"}}) == "full"
+    with pytest.raises(InputError, match="run\\] system"):
+        run_system({"run": {"system": "fancy"}})
