@@ -125,7 +125,7 @@ def test_a_demonstration_that_reaches_the_goal_is_used_whole() -> None:
     assert r.how is How.REALIZED and r.reached and planner.calls == 0
     assert [str(a) for a in r.actions][:2] == ["moveto Kettle", "grasp Kettle"]
     assert r.final.holds(goal) and r.prefix == len(r.actions)
-    assert "realized from training example 3, clause 0" in r.describe()
+    assert "realized from training example 3, clause 1" in r.describe()  # 1-based for people
 
 
 def test_the_longest_applicable_prefix_and_the_rest_planned() -> None:

@@ -107,18 +107,22 @@ def run_demo(
     )
     if on_start:
         on_start(run)
-    system = pipe.system()
+    # the default system runs every instruction that names none (its lexicon grows across
+    # them); an instruction may name another one, e.g. to show a part that is off by default
+    systems = {"": pipe.system()}
     steps = []
     for k, ins in enumerate(instructions):
         if only is not None and k + 1 not in only:
             continue
+        if ins.system not in systems:
+            systems[ins.system] = pipe.system(ins.system)
         env = read_environment_file(ins.env_file)
         t = time.perf_counter()
         rep = pipe.run(
             ins.text,
             env,
             env_source=shown_path(ins.env_file),
-            system=system,
+            system=systems[ins.system],
             model_label="demo training set",
             text_id=f"demo-{k + 1}",
         )
@@ -158,6 +162,8 @@ def format_step(step: DemoStep) -> str:
     lines = [f"\n== instruction {step.number}: {step.instruction.note}"]
     if step.unseen:
         lines.append(f"   (verb never seen in training: {', '.join(step.unseen)})")
+    if step.instruction.system:
+        lines.append(f"   (system: {step.instruction.system})")
     lines.append(format_report(step.report))
     return "\n".join(lines)
 

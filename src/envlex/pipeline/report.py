@@ -121,6 +121,18 @@ def describe_origin(trace: ClauseTrace, lookup: Lookup | None) -> str:
     m = _ORIGIN_RE.search(trace.origin or "")
     if trace.source == "search":
         return "test-time search (environment-driven; no lexicon entry of this verb was chosen)"
+    if trace.source == "backoff":
+        # origin: "<known verb> verb 'x' backed off to 'y' (WordNet: ...), train N#M"
+        how = trace.origin.split(" ", 1)[1] if " " in trace.origin else trace.origin
+        how = _ORIGIN_RE.sub("", how).rstrip(", ")
+        if not m:
+            return how
+        said = lookup(m.group(1), m.group(2), int(m.group(3))) if lookup else None
+        quoted = f' "{said}"' if said else ""
+        return (
+            f"{how}: its lexicon entry learned from training example {m.group(2)}, "
+            f"clause {int(m.group(3)) + 1}{quoted}"
+        )
     if trace.source != "lexicon":
         return f"{trace.source or 'unknown source'} {trace.origin}".strip()
     if not m:
@@ -271,6 +283,8 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
         if c.grounded:
             lines.append(f"  postcondition: {tr.postcondition}")
             lines.append(f"  from: {c.origin_text}")
+            if tr.extra.get("how"):  # the envlex system's realization: how the plan was made
+                lines.append(f"  carried out: {printable(str(tr.extra['how']))}")
             if verbose and tr.extra.get("entry"):
                 lines.append(f"  entry: {tr.extra['entry']}  mapping: {tr.extra.get('mapping')}")
         elif c.planner_failed:

@@ -276,7 +276,9 @@ class Realization:
 
     def describe(self) -> str:
         """For people: ``actions realized from training example 12, clause 2`` etc."""
-        where = self.origin.removeprefix("train ").replace("#", ", clause ")
+        # origins count clauses from 0 ("train 12#1"); people count them from 1
+        ex_id, _, clause = self.origin.removeprefix("train ").partition("#")
+        where = f"{ex_id}, clause {int(clause) + 1}" if clause.isdigit() else self.origin
         if self.how is How.REALIZED:
             return f"actions realized from training example {where}"
         if self.how is How.PREFIX:

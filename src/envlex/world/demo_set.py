@@ -39,6 +39,8 @@ class DemoInstruction:
     env_file: Path
     text: str
     note: str = ""
+    #: the system that runs it (a key such as ``envlex-realize``); ``""``: the default one
+    system: str = ""
 
 
 def _read_json(path: Path) -> Any:
@@ -149,7 +151,12 @@ def demo_instructions(demo_dir: Path = DEMO_DIR) -> list[DemoInstruction]:
     if not items:
         raise FormatError(path, None, "instructions: missing or empty")
     return [
-        DemoInstruction(demo_dir / str(it["env"]), str(it["text"]), str(it.get("note", "")))
+        DemoInstruction(
+            demo_dir / str(it["env"]),
+            str(it["text"]),
+            str(it.get("note", "")),
+            str(it.get("system", "")),
+        )
         for it in items
     ]
 
