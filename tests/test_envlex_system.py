@@ -30,6 +30,10 @@ def test_parts_from_config_refuse_unknown_keys_and_non_booleans() -> None:
         EnvlexParts.from_config({"realise": True})
     with pytest.raises(InputError, match="true or false"):
         EnvlexParts.from_config({"backoff": "yes"})
+    assert EnvlexParts.from_config({"backoff_penalty": 2}).backoff_penalty == 2.0
+    for bad in (-1, True, "2", float("nan")):
+        with pytest.raises(InputError, match="backoff_penalty"):
+            EnvlexParts.from_config({"backoff_penalty": bad})
 
 
 def test_each_ablation_flips_one_part_and_is_a_row() -> None:
@@ -67,9 +71,9 @@ def test_backoff_entries_are_candidates_only_for_a_verb_without_entries() -> Non
     grab = LexicalEntry.from_postcondition("take", parse_postcondition("(Grasping Robot Cup_1)"))
     offered: list[str] = []
 
-    def extra(clause: Clause) -> list[LexicalEntry]:
+    def extra(clause: Clause) -> list[tuple[LexicalEntry, float]]:
         offered.append(clause.verb)
-        return [grab]
+        return [(grab, 0.0)]
 
     lexicon = Lexicon()
     lexicon.add(LexicalEntry.from_postcondition("put", parse_postcondition("(On Cup_1 Table_1)")))
@@ -89,6 +93,26 @@ def test_backoff_entries_are_candidates_only_for_a_verb_without_entries() -> Non
     assert pred.trace[0].source == "backoff"
     assert pred.trace[0].postcondition == "(Grasping Robot Cup_1)"
     assert pred.trace[1].source == "lexicon"
+
+
+def test_backoff_entries_take_a_penalty_by_their_relatedness() -> None:
+    """A borrowed entry scores ``penalty × (1 − relatedness)`` less; the entry itself is the
+    known verb's, tagged with where it came from."""
+    from envlex.model.envlex_system import BackoffEntries
+    from envlex.semantics.backoff import VerbBackoff
+
+    lexicon = Lexicon()
+    put = LexicalEntry.from_postcondition("put", parse_postcondition("(On Cup_1 Table_1)"))
+    for _ in range(3):
+        lexicon.add(put)
+    clause = Clause("place", (Description.from_text("cup"), Description.from_text("table")))
+    plain = BackoffEntries(VerbBackoff(lexicon))(clause)
+    assert plain and all(off == 0.0 for _, off in plain)
+    entry, _ = plain[0]
+    assert entry == put and entry.source == "backoff" and "backed off to 'put'" in entry.origin
+    rel = VerbBackoff(lexicon).entries(clause)[0].score
+    penalized = BackoffEntries(VerbBackoff(lexicon), 4.0)(clause)
+    assert penalized[0][1] == pytest.approx(-4.0 * (1.0 - rel))
 
 
 @needs_veil

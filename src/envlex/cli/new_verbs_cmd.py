@@ -50,6 +50,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "of its nearest known verbs (WordNet)",
     )
     p.add_argument(
+        "--backoff-penalty",
+        type=float,
+        metavar="X",
+        help="with --backoff: score taken off a borrowed form per unit of missing relatedness "
+        "(default: [envlex] backoff_penalty)",
+    )
+    p.add_argument(
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"
     )
     p.add_argument(
@@ -64,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
     from envlex.pipeline.new_verbs import new_verbs
     from envlex.world.veil import load_corpus
 
+    if args.backoff_penalty is not None and not args.backoff_penalty >= 0:
+        raise InputError(f"--backoff-penalty must be a number >= 0, not {args.backoff_penalty}")
     if args.min_clauses < 1:
         raise InputError(f"--min-clauses must be at least 1, not {args.min_clauses}")
     report = new_verbs(
@@ -75,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         variant=args.variant,
         progress=not args.quiet,
         backoff=args.backoff,
+        backoff_penalty=args.backoff_penalty,
     )
     if args.json:
         print(json.dumps(report.to_json(), indent=2, sort_keys=True))

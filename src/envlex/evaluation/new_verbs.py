@@ -269,6 +269,7 @@ def run_protocol(
     fit_examples: Sequence[Any],
     progress: Callable[[Iterable[Any]], Iterable[Any]] | None = None,
     backoff: bool = False,
+    backoff_penalty: float = 0.0,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress`` wraps the loop).
 
@@ -281,7 +282,9 @@ def run_protocol(
     cfg = replace(cfg, grow=False)
     hidden = {v: hide_verb(lexicon, stats, fit_examples, v) for v in verbs}
     comps = {
-        v: replace(comp, extra_entries=BackoffEntries(VerbBackoff(lex))) if backoff else comp
+        v: replace(comp, extra_entries=BackoffEntries(VerbBackoff(lex), backoff_penalty))
+        if backoff
+        else comp
         for v, (lex, _) in hidden.items()
     }
     report = NewVerbReport(tuple(verbs))
@@ -308,6 +311,7 @@ def new_verb_report(
     variant_weights: str = "full",
     progress: bool = False,
     backoff: bool = False,
+    backoff_penalty: float = 0.0,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model."""
     from envlex.errors import InputError
@@ -336,6 +340,7 @@ def new_verb_report(
         fit_examples,
         _bar if progress and sys.stderr.isatty() else None,
         backoff=backoff,
+        backoff_penalty=backoff_penalty,
     )
     report.meta.update(
         seed=seed,
@@ -344,6 +349,7 @@ def new_verb_report(
         min_clauses=min_clauses,
         weights=variant_weights,
         backoff=backoff,
+        backoff_penalty=backoff_penalty,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
     return report

@@ -50,6 +50,8 @@ class EnvlexParts:
     learned_style: bool = True
     backoff: bool = False
     realign: bool = False
+    # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
+    backoff_penalty: float = 0.0
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -61,9 +63,16 @@ class EnvlexParts:
             raise InputError(
                 f"[envlex]: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}"
             )
-        bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
+        penalty = cfg.get("backoff_penalty", 0.0)
+        if isinstance(penalty, bool) or not isinstance(penalty, int | float) or not penalty >= 0:
+            raise InputError(f"[envlex] backoff_penalty must be a number >= 0, not {penalty!r}")
+        bad = sorted(
+            k for k, v in cfg.items() if k != "backoff_penalty" and not isinstance(v, bool)
+        )
         if bad:
             raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
+        if "backoff_penalty" in cfg:
+            cfg["backoff_penalty"] = float(penalty)
         return cls(**cfg)
 
 
@@ -155,12 +164,17 @@ class Realizer:
 
 @dataclass(frozen=True)
 class BackoffEntries:
-    """``Components.extra_entries``: the back-off entries of a clause, tagged with their origin."""
+    """``Components.extra_entries``: the back-off entries of a clause, tagged with their
+    origin; a form from one scores ``penalty × (1 − relatedness)`` less (the CRF never saw a
+    borrowed entry in training, so a weak relation must not rank like the verb's own)."""
 
     backoff: VerbBackoff
+    penalty: float = 0.0
 
-    def __call__(self, clause: Clause) -> Sequence[LexicalEntry]:
-        return [b.tagged() for b in self.backoff.entries(clause)]
+    def __call__(self, clause: Clause) -> Sequence[tuple[LexicalEntry, float]]:
+        return [
+            (b.tagged(), -self.penalty * (1.0 - b.score)) for b in self.backoff.entries(clause)
+        ]
 
 
 def make_envlex_system(
@@ -193,6 +207,8 @@ def make_envlex_system(
         "full", model, planner, simulator, grounder, config, planning=planning, **extra
     )
     if chosen.backoff:
-        system.comp.extra_entries = BackoffEntries(VerbBackoff(system.lexicon))
+        system.comp.extra_entries = BackoffEntries(
+            VerbBackoff(system.lexicon), chosen.backoff_penalty
+        )
     system.name = key
     return system

@@ -87,8 +87,9 @@ GoalSolve = Callable[[Environment, frozenset[Literal]], Solution]
 #: Carries out a chosen logical form from an environment (e.g. realized from its entry's
 #: demonstration); by default its postcondition is planned by ``Components.solve``.
 FormExecute = Callable[[Environment, LogicalForm], Solution]
-#: Extra lexical entries for a clause whose verb has none (verb back-off), with their source.
-ExtraEntries = Callable[[Clause], Sequence[LexicalEntry]]
+#: Extra lexical entries for a clause whose verb has none (verb back-off), each with an offset
+#: added to the score of the forms instantiated from it (e.g. a penalty for a weak relation).
+ExtraEntries = Callable[[Clause], Sequence[tuple[LexicalEntry, float]]]
 
 
 @dataclass
@@ -177,14 +178,14 @@ def candidates(
     def search_scorer(lf: LogicalForm) -> float:
         return float(feats(lf, "search") @ weights)
 
-    pool: list[tuple[LogicalForm, str]] = []
+    pool: list[tuple[LogicalForm, str, float]] = []
     explored = approximated = 0
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
-        own = [(e, "lexicon") for e in lexicon.entries(verb)[: cfg.max_entries]]
+        own = [(e, "lexicon", 0.0) for e in lexicon.entries(verb)[: cfg.max_entries]]
         if not own and comp.extra_entries is not None:
-            own = [(e, "backoff") for e in comp.extra_entries(clause)]
-        for entry, source in own:
+            own = [(e, "backoff", off) for e, off in comp.extra_entries(clause)]
+        for entry, source, offset in own:
             res = comp.instantiate(  # type: ignore[misc]
                 entry,
                 clause,
@@ -199,7 +200,7 @@ def candidates(
             )
             explored += int(res.explored)
             approximated += int(bool(res.approximated))
-            pool.extend((lf, source) for lf in res.forms)
+            pool.extend((lf, source, offset) for lf in res.forms)
     if cfg.use_search:
         res = comp.search(  # type: ignore[misc]
             clause,
@@ -217,11 +218,11 @@ def candidates(
             states=states,
         )
         explored += int(res.explored)
-        pool.extend((lf, "search") for lf in res.forms)
+        pool.extend((lf, "search", 0.0) for lf in res.forms)
     best: dict[frozenset, Scored] = {}
-    for lf, source in pool:
+    for lf, source, offset in pool:
         vec = feats(lf, source)
-        s = Scored(lf, source, float(vec @ weights), vec)
+        s = Scored(lf, source, float(vec @ weights) + offset, vec)
         key = lf.postcondition
         if key not in best or s.score > best[key].score:
             best[key] = s

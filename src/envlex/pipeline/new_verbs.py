@@ -11,6 +11,7 @@ from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
+from envlex.model.envlex_system import EnvlexParts
 from envlex.model.inference import Components
 from envlex.pipeline.core import Pipeline
 from envlex.world.veil import Corpus
@@ -26,9 +27,13 @@ def new_verbs(
     variant: str = "full",
     progress: bool = False,
     backoff: bool = False,
+    backoff_penalty: float | None = None,
 ) -> NewVerbReport:
-    """The new-verb report of the dev model (trained or read from the model cache)."""
+    """The new-verb report of the dev model (trained or read from the model cache);
+    ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``."""
     pipe = Pipeline.from_config(config, planner=planner)
+    if backoff_penalty is None:
+        backoff_penalty = EnvlexParts.from_config(pipe.config.get("envlex")).backoff_penalty
     start = time.perf_counter()
     report = new_verb_report(
         corpus,
@@ -39,6 +44,7 @@ def new_verbs(
         variant_weights=variant,
         progress=progress,
         backoff=backoff,
+        backoff_penalty=backoff_penalty,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     return report
