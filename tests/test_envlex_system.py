@@ -163,3 +163,15 @@ def test_shipped_configuration_states_the_defaults() -> None:
     assert run_system({"run": {"system": "paper"}}) == "full"
     with pytest.raises(InputError, match="run\\] system"):
         run_system({"run": {"system": "fancy"}})
+
+
+def test_a_bad_envlex_table_fails_before_anything_slow() -> None:
+    """Pipeline.from_config checks [envlex] and [run] system before a model is trained."""
+    from envlex.config import load_config
+    from envlex.pipeline.core import Pipeline
+
+    config = load_config(None)
+    with pytest.raises(InputError, match="realise"):
+        Pipeline.from_config({**config, "envlex": {"realise": True}})
+    with pytest.raises(InputError, match="run\\] system"):
+        Pipeline.from_config({**config, "run": {"system": "fancy"}})

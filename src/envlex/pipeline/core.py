@@ -202,6 +202,7 @@ class Pipeline:
         if log_planner is not None:
             plan = LoggingPlanner(plan, log_planner)
         PlanningConfig.from_config(cfg)  # a bad [planning] table fails here
+        EnvlexParts.from_config(cfg.get("envlex"))  # and a bad [envlex] table
         pipe = cls(
             cfg,
             plan,
