@@ -397,3 +397,15 @@ def test_model_store_round_trip_and_refusals(demo_model_file: Path, tmp_path: Pa
     (tmp_path / "v2.json").write_text(json.dumps(doc))
     with pytest.raises(FormatError, match="model file version 2, but this envlex reads version 1"):
         load_model(tmp_path / "v2.json")
+
+
+def test_system_option_names_the_system_that_chose(work: Path, demo_model: Path) -> None:
+    """envlex run uses the envlex system unless --system paper; the report says which."""
+    args = ("run", "--env", str(ENV_FILE), "--text", "take the mug", "--model", str(demo_model))
+    default = envlex(*args, "--json", cwd=work)
+    paper = envlex(*args, "--system", "paper", "--json", cwd=work)
+    assert default.returncode == 0 and paper.returncode == 0, default.stderr + paper.stderr
+    assert json.loads(default.stdout)["model"].endswith("system: envlex")
+    assert json.loads(paper.stdout)["model"].endswith("system: paper (full model)")
+    bad = envlex(*args, "--system", "fancy", cwd=work)
+    assert bad.returncode == 2 and "invalid choice" in bad.stderr

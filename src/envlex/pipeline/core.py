@@ -320,6 +320,9 @@ class Pipeline:
                 self._system = self.system()
             system = self._system
         label = model_label or f"{obtained.stored.description}, {obtained.how}"
+        name = getattr(system, "name", "")
+        if name:  # which system chose the postconditions (envlex, full, ...)
+            label = f"{label}; system: {'paper (full model)' if name == 'full' else name}"
         with time_limit(self.time_limit):
             return carry_out(
                 text,
