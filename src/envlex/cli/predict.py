@@ -17,6 +17,8 @@ from typing import Any
 
 from envlex.config import load_config
 from envlex.errors import InputError
+from envlex.model.envlex_parts import ABLATIONS
+from envlex.model.systems import VARIANTS
 from envlex.pipeline.predict import (
     corpus_pipeline,
     format_example,
@@ -50,17 +52,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--variant",
         default="full",
-        choices=(
-            "full",
-            "train-only",
-            "test-only",
-            "no-env",
-            "envlex",
-            "envlex-style",
-            "envlex-backoff",
-            "envlex-realize",
-            "envlex-realign",
-        ),
+        choices=(*VARIANTS, *ABLATIONS),
         help="model variant of Table 3, or the envlex system, or envlex with one part "
         "([envlex] table) flipped (default: full)",
     )

@@ -20,12 +20,8 @@ from envlex.evaluation.runner import EvalText
 from envlex.language.grounding import Grounder, GroundingContext
 from envlex.language.lexical import verb_key
 from envlex.language.parse import clauses_for
-from envlex.model.envlex_system import (
-    EnvlexParts,
-    make_envlex_system,
-    parts_for,
-    training_config,
-)
+from envlex.model.envlex_parts import EnvlexParts, parts_for, training_config
+from envlex.model.envlex_system import make_envlex_system
 from envlex.model.inference import Components
 from envlex.model.systems import make_model_system
 from envlex.model.train import Model, load_or_train
@@ -83,6 +79,11 @@ class CorpusSetup:
     @cached_property
     def test_examples(self) -> list[Example]:
         return self.corpus.examples(self.test_ids)
+
+    @cached_property
+    def test_by_id(self) -> dict[int, Example]:
+        """The test examples by id (what the oracle rows read their demonstrations from)."""
+        return {ex.id: ex for ex in self.test_examples}
 
     @cached_property
     def train_instances(self) -> list[TrainingInstance]:
@@ -264,10 +265,9 @@ class CorpusSetup:
             model, _ = self.envlex_model(self.envlex_parts)
             if model.demos is None:
                 raise ValueError("the envlex model carries no demonstrations")
-            examples = {ex.id: ex for ex in self.test_examples}
             return OracleSystem(
                 "oracle-realized",
-                examples,
+                self.test_by_id,
                 self.goal_solver,
                 forms=BodyIndex(model.lexicon),
                 index=model.demos,
@@ -275,8 +275,7 @@ class CorpusSetup:
         if row.key == "oracle":
             from envlex.evaluation.oracle_realized import OracleSystem
 
-            examples = {ex.id: ex for ex in self.test_examples}
-            return OracleSystem("oracle", examples, self.goal_solver)
+            return OracleSystem("oracle", self.test_by_id, self.goal_solver)
         if row.key in MODEL_VARIANTS:
             return make_model_system(
                 MODEL_VARIANTS[row.key],

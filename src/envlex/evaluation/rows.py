@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from envlex.errors import InputError
+from envlex.model.envlex_parts import ABLATIONS, EnvlexParts, ablation_label
 
 
 @dataclass(frozen=True)
@@ -34,23 +35,16 @@ ROWS: tuple[Row, ...] = (
     Row("no-env", "Full model without environment features", "16.0", "16.6"),
     Row("full-envlex", "Full model (envlex parser)", parser="envlex"),
     Row("oracle", "Oracle: demonstrated postconditions"),
-    Row("envlex", "envlex (this project)"),
-    # with the default parts this is the full model's system: run it by name
-    Row("envlex-style", "envlex without learned plan style", default=False),
-    Row("envlex-backoff", "envlex with verb back-off"),
-    Row("envlex-realize", "envlex with realization from demonstrations"),
-    Row("envlex-realign", "envlex with re-aligned training clauses"),
+    # the envlex system and one row per part flipped; labels name the default [envlex] parts
+    # (with them, envlex-style is the full model's system: run it by name)
+    *(
+        Row(key, ablation_label(key, EnvlexParts()), default=key != "envlex-style")
+        for key in ABLATIONS
+    ),
     Row("oracle-realized", "Oracle: demonstrated postconditions, realized from demonstrations"),
 )
-#: The envlex rows (:data:`envlex.model.envlex_system.ABLATIONS`); their labels name the
-#: default ``[envlex]`` parts, each ablation flipping one of them.
-ENVLEX_ROWS: tuple[str, ...] = (
-    "envlex",
-    "envlex-style",
-    "envlex-backoff",
-    "envlex-realize",
-    "envlex-realign",
-)
+#: The envlex rows (:data:`envlex.model.envlex_parts.ABLATIONS`).
+ENVLEX_ROWS: tuple[str, ...] = tuple(ABLATIONS)
 ROW_KEYS: tuple[str, ...] = tuple(r.key for r in ROWS)
 MODEL_VARIANTS: dict[str, str] = {
     "train-only": "train-only",

@@ -25,10 +25,17 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 from envlex.errors import InputError
+from envlex.model.envlex_parts import (
+    ABLATIONS,
+    EnvlexParts,
+    ablation_label,
+    parts_for,
+    training_config,
+)
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model
 from envlex.planning.planners import PlanResult, PlanStatus
@@ -41,83 +48,17 @@ from envlex.semantics.logical_form import LexicalEntry, LogicalForm
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause
 
-
-@dataclass(frozen=True)
-class EnvlexParts:
-    """The switches of the envlex system (``[envlex]`` table)."""
-
-    realize: bool = False
-    learned_style: bool = True
-    backoff: bool = False
-    realign: bool = False
-    # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
-    backoff_penalty: float = 0.0
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
-        """Read the ``[envlex]`` table; an unknown key or a non-boolean is an error."""
-        cfg = dict(cfg or {})
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(cfg) - names)
-        if unknown:
-            raise InputError(
-                f"[envlex]: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(names))}"
-            )
-        penalty = cfg.get("backoff_penalty", 0.0)
-        if isinstance(penalty, bool) or not isinstance(penalty, int | float) or not penalty >= 0:
-            raise InputError(f"[envlex] backoff_penalty must be a number >= 0, not {penalty!r}")
-        bad = sorted(
-            k for k, v in cfg.items() if k != "backoff_penalty" and not isinstance(v, bool)
-        )
-        if bad:
-            raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
-        if "backoff_penalty" in cfg:
-            cfg["backoff_penalty"] = float(penalty)
-        return cls(**cfg)
-
-
-#: The envlex system and its ablations: system key -> the part it flips from the configured
-#: parts (``None``: as configured).
-ABLATIONS: Mapping[str, str | None] = {
-    "envlex": None,
-    "envlex-style": "learned_style",
-    "envlex-backoff": "backoff",
-    "envlex-realize": "realize",
-    "envlex-realign": "realign",
-}
-
-
-def parts_for(key: str, base: EnvlexParts) -> EnvlexParts:
-    """The parts of system ``key`` (one of :data:`ABLATIONS`): ``base`` with one part flipped."""
-    if key not in ABLATIONS:
-        raise InputError(f"unknown envlex system {key!r}; known: {', '.join(ABLATIONS)}")
-    flip = ABLATIONS[key]
-    return replace(base, **{flip: not getattr(base, flip)}) if flip else base
-
-
-def ablation_label(key: str, base: EnvlexParts) -> str:
-    """``envlex without learned style``, ``envlex with realization``, ... for a Table 3 row."""
-    flip = ABLATIONS[key]
-    if flip is None:
-        return "envlex (this project)"
-    names = {
-        "learned_style": "learned plan style",
-        "backoff": "verb back-off",
-        "realize": "realization from demonstrations",
-        "realign": "re-aligned training clauses",
-    }
-    return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
-
-
-def training_config(config: Mapping[str, Any], parts: EnvlexParts) -> dict[str, Any]:
-    """The configuration the envlex model is trained with: ``[model] realign`` from the parts
-    (left as it is when it already agrees, so the paper's model is shared when it can be)."""
-    from envlex.model.train import TrainConfig
-
-    model = dict(config.get("model") or {})
-    if bool(TrainConfig.from_config(model).realign) == parts.realign:
-        return dict(config)
-    return {**dict(config), "model": {**model, "realign": parts.realign}}
+__all__ = [
+    "ABLATIONS",
+    "BackoffEntries",
+    "EnvlexParts",
+    "Realizer",
+    "ablation_label",
+    "demonstration_origin",
+    "make_envlex_system",
+    "parts_for",
+    "training_config",
+]
 
 
 #: The training clause an entry's origin names (``train 12#3``), also at the end of a
@@ -172,9 +113,7 @@ class BackoffEntries:
     penalty: float = 0.0
 
     def __call__(self, clause: Clause) -> Sequence[tuple[LexicalEntry, float]]:
-        return [
-            (b.tagged(), -self.penalty * (1.0 - b.score)) for b in self.backoff.entries(clause)
-        ]
+        return [(b.tagged(), -self.penalty * (1.0 - b.score)) for b in self.backoff.entries(clause)]
 
 
 def make_envlex_system(

@@ -18,7 +18,8 @@ from typing import Any, TextIO
 
 from envlex.config import cache_dir, load_config
 from envlex.errors import InputError
-from envlex.model.envlex_system import ABLATIONS, EnvlexParts, make_envlex_system
+from envlex.model.envlex_parts import ABLATIONS, EnvlexParts
+from envlex.model.envlex_system import make_envlex_system
 from envlex.model.store import StoredModel, read_document
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.pipeline.models import Note, Obtained, obtain_model, origin_lookup_for

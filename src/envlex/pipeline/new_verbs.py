@@ -11,7 +11,7 @@ from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
-from envlex.model.envlex_system import EnvlexParts
+from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.inference import Components
 from envlex.pipeline.core import Pipeline
 from envlex.world.veil import Corpus

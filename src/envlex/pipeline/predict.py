@@ -20,7 +20,7 @@ from envlex.config import cache_dir
 from envlex.evaluation.metrics import end, ied, jaccard
 from envlex.language.lexical import verb_key
 from envlex.model.dev import clause_diagnostics, load_or_train_dev, summarize
-from envlex.model.envlex_system import ABLATIONS, EnvlexParts, parts_for, training_config
+from envlex.model.envlex_parts import ABLATIONS, EnvlexParts, parts_for, training_config
 from envlex.model.inference import Components
 from envlex.model.store import StoredModel
 from envlex.model.systems import ModelSystem

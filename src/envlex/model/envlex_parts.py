@@ -1,0 +1,86 @@
+"""The switches of the envlex system (``[envlex]``) and its Table 3 rows, as plain data.
+
+Kept apart from :mod:`envlex.model.envlex_system` (which builds the systems) so the table of
+rows and the configuration checks read them without importing the model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
+from typing import Any
+
+from envlex.errors import InputError
+
+
+@dataclass(frozen=True)
+class EnvlexParts:
+    """The switches of the envlex system (``[envlex]`` table)."""
+
+    realize: bool = False
+    learned_style: bool = True
+    backoff: bool = False
+    realign: bool = False
+    # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
+    backoff_penalty: float = 0.0
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
+        """Read the ``[envlex]`` table; an unknown key, a switch that is not a boolean or a
+        penalty that is not a number >= 0 is an error."""
+        cfg = dict(cfg or {})
+        names = sorted(f.name for f in fields(cls))
+        unknown = sorted(set(cfg) - set(names))
+        if unknown:
+            raise InputError(
+                f"[envlex]: unknown key(s) {', '.join(unknown)}; known: {', '.join(names)}"
+            )
+        penalty = cfg.pop("backoff_penalty", 0.0)
+        if isinstance(penalty, bool) or not isinstance(penalty, int | float) or not penalty >= 0:
+            raise InputError(f"[envlex] backoff_penalty must be a number >= 0, not {penalty!r}")
+        bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
+        if bad:
+            raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
+        return cls(**cfg, backoff_penalty=float(penalty))
+
+
+#: The envlex system and its ablations: system key -> the part it flips from the configured
+#: parts (``None``: as configured).
+ABLATIONS: Mapping[str, str | None] = {
+    "envlex": None,
+    "envlex-style": "learned_style",
+    "envlex-backoff": "backoff",
+    "envlex-realize": "realize",
+    "envlex-realign": "realign",
+}
+
+
+def parts_for(key: str, base: EnvlexParts) -> EnvlexParts:
+    """The parts of system ``key`` (one of :data:`ABLATIONS`): ``base`` with one part flipped."""
+    if key not in ABLATIONS:
+        raise InputError(f"unknown envlex system {key!r}; known: {', '.join(ABLATIONS)}")
+    flip = ABLATIONS[key]
+    return replace(base, **{flip: not getattr(base, flip)}) if flip else base
+
+
+def ablation_label(key: str, base: EnvlexParts) -> str:
+    """``envlex without learned style``, ``envlex with realization``, ... for a Table 3 row."""
+    flip = ABLATIONS[key]
+    if flip is None:
+        return "envlex (this project)"
+    names = {
+        "learned_style": "learned plan style",
+        "backoff": "verb back-off",
+        "realize": "realization from demonstrations",
+        "realign": "re-aligned training clauses",
+    }
+    return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
+
+
+def training_config(config: Mapping[str, Any], parts: EnvlexParts) -> dict[str, Any]:
+    """The configuration the envlex model is trained with: ``[model] realign`` from the parts
+    (left as it is when it already agrees, so the paper's model is shared when it can be)."""
+    model = dict(config.get("model") or {})
+    if bool(model.get("realign", False)) == parts.realign:
+        return dict(config)
+    return {**dict(config), "model": {**model, "realign": parts.realign}}
