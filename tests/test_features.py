@@ -260,3 +260,44 @@ def test_anchor_similarity_counts_an_object_the_text_names() -> None:
     assert 0.5 < a_unnamed < 1.0  # the table matches, the mug gets half of the affordance share
     unanchored = form("(On Mug_1 Table_1)")
     assert features(unanchored, named, st)[INDEX["anchor_similarity"]] == 0.0
+
+
+def test_shared_probability_features_equal_a_fresh_computation() -> None:
+    """The memo that shares features 4–11 between forms of one body whose objects have the
+    same categories gives what each form computes on its own (no memo), for a second object
+    of the same category, for another category, and for a body the memo cannot key (a
+    non-injective mapping), which takes the direct path."""
+    from envlex.model.features import _category_key, _prob_features
+
+    env = Environment.make(
+        [
+            ObjectInfo("Robot"),
+            ObjectInfo("Cup_1", frozenset({"IsGraspable"})),
+            ObjectInfo("Cup_2", frozenset({"IsGraspable"})),
+            ObjectInfo("Mug_1", frozenset({"IsGraspable"})),
+            ObjectInfo("Table_1", frozenset({"IsPlaceableOn"})),
+            ObjectInfo("Sink_1", frozenset({"IsPlaceableOn"})),
+        ],
+        [],
+    )
+    clause = Clause("put", (Description.from_text("cup"), Description.from_text("table")))
+    entry = form("(On Cup_1 Table_1) & !(On Cup_1 Sink_1) & (Near Robot Table_1)").entry
+    mappings = [
+        ("Cup_1", "Table_1", "Sink_1"),
+        ("Cup_2", "Table_1", "Sink_1"),  # same categories as the first: a memo hit
+        ("Mug_1", "Table_1", "Sink_1"),
+        ("Cup_1", "Sink_1", "Table_1"),
+    ]
+    st = stats()
+    cc = ClauseContext(clause, env, HeadGrounder(), verb="put")
+    for objs in mappings:
+        mapping = dict(zip(entry.variables, objs, strict=True))
+        lf = LogicalForm.of(entry, mapping)
+        fresh = _prob_features(lf.postcondition, "put", stats(), None, entry.body)
+        assert _category_key(lf) is not None
+        assert features(lf, cc, st)[3:11].tolist() == fresh
+    clash = LogicalForm(entry, (("?v0", "Cup_1"), ("?v1", "Cup_1"), ("?v2", "Sink_1")))
+    assert _category_key(clash) is None
+    assert features(clash, cc, st)[3:11].tolist() == _prob_features(
+        clash.postcondition, "put", stats(), None, entry.body
+    )

@@ -44,6 +44,7 @@ import numpy as np
 from envlex.language.grounding import GroundingContext
 from envlex.model.stats import (
     FAMILIES,
+    MAX_PAIR_LITERALS,
     FeatureStats,
     abstract_key,
     concrete_key,
@@ -127,10 +128,41 @@ class ClauseContext:
     _rho: dict[tuple[int, str], float] = field(default_factory=dict, repr=False)
     _best: dict[int, str | None] = field(default_factory=dict, repr=False)
     _probs: dict[int, dict[ProbKey, ProbRow]] = field(default_factory=dict, repr=False)
+    _cols: dict[str, tuple[float, ...]] = field(default_factory=dict, repr=False)
+    _sims: dict[tuple[int, str, str], float] = field(default_factory=dict, repr=False)
+    _targets: list[tuple[str, tuple[str, str]] | None] | None = field(default=None, repr=False)
+    _trans: dict[tuple[int, LogicalForm, frozenset[Literal]], float] = field(
+        default_factory=dict, repr=False
+    )
 
     def prob_memo(self, stats: FeatureStats) -> dict[ProbKey, ProbRow]:
         """This clause's memo of literal and pair probabilities under ``stats``."""
         return self._probs.setdefault(id(stats), {})
+
+    def column(self, obj: str) -> tuple[float, ...]:
+        """ρ of ``obj`` with each description of the clause, in description order."""
+        col = self._cols.get(obj)
+        if col is None:
+            col = self._cols[obj] = tuple(
+                self.rho(d, obj) for d in range(len(self.clause.descriptions))
+            )
+        return col
+
+    def relation_targets(self) -> list[tuple[str, tuple[str, str]] | None]:
+        """Per relation word with a predicate: the positive atom (predicate, arguments) that
+        matches it between the two descriptions' best objects (``None`` when one is unknown)."""
+        if self._targets is None:
+            nd = len(self.clause.descriptions)
+            out: list[tuple[str, tuple[str, str]] | None] = []
+            for r in self.clause.relations:
+                if r.word not in RELATION_PREDICATES:
+                    continue
+                a = self.best(r.left) if r.left < nd and r.right < nd else None
+                b = self.best(r.right) if a is not None else None
+                pair = (a, b) if a is not None and b is not None else None
+                out.append(None if pair is None else (RELATION_PREDICATES[r.word], pair))
+            self._targets = out
+        return self._targets
 
     def rho(self, d: int, obj: str) -> float:
         key = (d, obj)
@@ -154,9 +186,9 @@ def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:
     nd = len(cc.clause.descriptions)
     if not objs or not nd:
         return 0.0, 0.0
-    table = [[cc.rho(d, o) for o in objs] for d in range(nd)]
-    precision = _mean([max(table[d][j] for d in range(nd)) for j in range(len(objs))])
-    recall = _mean([max(row) for row in table])
+    cols = [cc.column(o) for o in objs]
+    precision = _mean([max(col) for col in cols])
+    recall = _mean([max(col[d] for col in cols) for d in range(nd)])
     return precision, recall
 
 
@@ -231,52 +263,57 @@ def _anchor_similarity(lf: LogicalForm, st: FeatureStats, cc: ClauseContext) -> 
     anchor = lf.entry.anchor
     if not anchor:
         return 0.0
-    nd = len(cc.clause.descriptions)
     sims = []
     for v, o in lf.mapping:
         a = anchor.get(v)
         if a is None:
             continue
-        ca, co = category_of(a), category_of(o)
-        if ca == co:
-            sims.append(1.0)
-            continue
-        fa, fo = st.affordances.get(ca, frozenset()), st.affordances.get(co, frozenset())
-        union = fa | fo
-        shared = 0.5 * len(fa & fo) / len(union) if union else 0.0
-        sims.append(max(shared, max((cc.rho(d, o) for d in range(nd)), default=0.0)))
+        key = (id(st), a, o)
+        sim = cc._sims.get(key)
+        if sim is None:
+            sim = cc._sims[key] = _anchor_fit(a, o, st, cc)
+        sims.append(sim)
     return _mean(sims)
 
 
+def _anchor_fit(a: str, o: str, st: FeatureStats, cc: ClauseContext) -> float:
+    ca, co = category_of(a), category_of(o)
+    if ca == co:
+        return 1.0
+    fa, fo = st.affordances.get(ca, frozenset()), st.affordances.get(co, frozenset())
+    union = fa | fo
+    shared = 0.5 * len(fa & fo) / len(union) if union else 0.0
+    return max(shared, max(cc.column(o), default=0.0))
+
+
 def _relation_consistency(post: frozenset[Literal], cc: ClauseContext) -> float:
-    rels = [r for r in cc.clause.relations if r.word in RELATION_PREDICATES]
-    if not rels:
+    targets = cc.relation_targets()
+    if not targets:
         return 0.0
     positive = {(lit.atom.pred, lit.atom.args) for lit in post if lit.positive}
-    hits = 0
-    for r in rels:
-        if r.left >= len(cc.clause.descriptions) or r.right >= len(cc.clause.descriptions):
-            continue
-        a, b = cc.best(r.left), cc.best(r.right)
-        if a is not None and b is not None and (RELATION_PREDICATES[r.word], (a, b)) in positive:
-            hits += 1
-    return hits / len(rels)
+    hits = sum(1 for t in targets if t is not None and t in positive)
+    return hits / len(targets)
 
 
-def _object_change(post: frozenset[Literal], cc: ClauseContext) -> float:
-    """Share of the described objects that a literal of ``post`` (not a ``Near`` atom, not
-    holding in e_i) is about."""
-    described = {cc.best(d) for d in range(len(cc.clause.descriptions))} - {None}
-    if not described:
-        return 0.0
+def _env_features(post: frozenset[Literal], cc: ClauseContext) -> tuple[float, float]:
+    """``env_false_share`` and ``env_object_change``: the share of ``post``'s literals that do
+    not hold in e_i, and the share of the described objects (argmax ρ per description) that
+    such a literal (not a ``Near`` atom) is about."""
+    if not post:
+        return 0.0, 0.0
     atoms = cc.env.atoms
+    n_unsat = 0
     changed: set[str] = set()
     for lit in post:
         a = lit.atom
-        if a.pred == "Near" or (a in atoms) == lit.positive:
+        if (a in atoms) == lit.positive:
             continue
-        changed.update(a.args[:1] if a.pred == "state" else a.args)
-    return len(described & changed) / len(described)
+        n_unsat += 1
+        if a.pred != "Near":
+            changed.update(a.args[:1] if a.pred == "state" else a.args)
+    described = {cc.best(d) for d in range(len(cc.clause.descriptions))} - {None}
+    change = len(described & changed) / len(described) if described else 0.0
+    return n_unsat / len(post), change
 
 
 def _transition(post: frozenset[Literal], prev: LogicalForm | None, st: FeatureStats) -> float:
@@ -286,7 +323,59 @@ def _transition(post: frozenset[Literal], prev: LogicalForm | None, st: FeatureS
     nk = {abstract_key(x) for x in post}
     if not pk or not nk:
         return 0.0
-    return _mean([st.transition(a, b) for a in pk for b in nk])
+    # fsum: exact, so the value does not depend on the sets' iteration order
+    return math.fsum(st.transition(a, b) for a in pk for b in nk) / (len(pk) * len(nk))
+
+
+@lru_cache(maxsize=1 << 14)
+def _fully_abstract(body: frozenset[Literal]) -> bool:
+    # Every object argument a variable or a constant: then an injective grounding keeps the
+    # body's abstract keys, and its concrete keys depend only on the objects' categories.
+    return len(body) <= MAX_PAIR_LITERALS and all(
+        x.startswith("?") or x in CONSTANTS
+        for lit in body
+        for x in (lit.atom.args[:1] if lit.atom.pred == "state" else lit.atom.args)
+    )
+
+
+def _category_key(lf: LogicalForm) -> tuple[tuple[str, str], ...] | None:
+    """The mapping with objects reduced to their categories, when the form's probability
+    features are a function of it and of the body (see :func:`_fully_abstract`); else None."""
+    objs = [o for _, o in lf.mapping]
+    if len(set(objs)) != len(objs) or not _fully_abstract(lf.entry.body):
+        return None
+    if any(o in CONSTANTS for o in objs) or len(objs) != len(lf.entry.variables):
+        return None
+    return tuple((v, category_of(o)) for v, o in lf.mapping)
+
+
+def _form_probs(
+    lf: LogicalForm, key: tuple[tuple[str, str], ...] | None, cc: ClauseContext, st: FeatureStats
+) -> Sequence[float]:
+    """Features 4–11 of ``lf``, shared by every form of the same body whose objects have the
+    same categories (``key``, :func:`_category_key`), across clauses too: they depend on the
+    verb and the statistics only."""
+    post, body = lf.postcondition, lf.entry.body
+    if key is None:
+        return _prob_features(post, cc.verb, st, cc.prob_memo(st), body)
+    return st.remember(
+        ("probs", cc.verb, body, key),
+        lambda: tuple(_prob_features(post, cc.verb, st, cc.prob_memo(st), body)),
+    )
+
+
+def _form_transition(
+    lf: LogicalForm, abstract: bool, prev: LogicalForm | None, st: FeatureStats, cc: ClauseContext
+) -> float:
+    if prev is None:
+        return 0.0
+    # an injective grounding of a fully abstract body has the body's abstract keys
+    body = lf.entry.body if abstract else lf.postcondition
+    key = (id(st), prev, body)
+    found = cc._trans.get(key)
+    if found is None:
+        found = cc._trans[key] = _transition(lf.postcondition, prev, st)
+    return found
 
 
 def features(
@@ -299,18 +388,18 @@ def features(
     """φ for candidate ``lf`` of clause ``cc`` following ``prev`` (z_{i-1}); order FEATURE_NAMES."""
     post = lf.postcondition
     precision, recall = _correlation(lf, cc)
-    atoms = cc.env.atoms
-    n_unsat = sum(1 for lit in post if (lit.atom in atoms) != lit.positive)
+    false_share, object_change = _env_features(post, cc)
+    key = _category_key(lf)
     vec = [
         1.0 if source == "search" else 0.0,
         precision,
         recall,
-        *_prob_features(post, cc.verb, stats, cc.prob_memo(stats), lf.entry.body),
+        *_form_probs(lf, key, cc, stats),
         _anchor_similarity(lf, stats, cc),
         _relation_consistency(post, cc),
-        _transition(post, prev, stats),
-        n_unsat / len(post) if post else 0.0,
-        _object_change(post, cc),
+        _form_transition(lf, key is not None, prev, stats, cc),
+        false_share,
+        object_change,
     ]
     out = np.asarray(vec, dtype=float)
     assert out.shape == (N_FEATURES,)

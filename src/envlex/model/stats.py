@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import itertools
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any
+from typing import Any, TypeVar
 
 from envlex.language.lexical import verb_key
 from envlex.model.overlap import OverlapIndex
@@ -26,8 +26,10 @@ from envlex.semantics.logical_form import (
 from envlex.world.environment import Literal, ObjectInfo, category_of
 from envlex.world.veil import Example
 
+T = TypeVar("T")
+
 # Pairs are counted only among this many literals of a (possibly long) training postcondition.
-_MAX_PAIR_LITERALS = 24
+MAX_PAIR_LITERALS = 24
 
 
 # --------------------------------------------------------------------------- literal keys
@@ -86,7 +88,7 @@ def abstract_pair_key(a: Literal, b: Literal) -> str:
 
 
 def _pairs(
-    lits: Iterable[Literal], limit: int = _MAX_PAIR_LITERALS
+    lits: Iterable[Literal], limit: int = MAX_PAIR_LITERALS
 ) -> list[tuple[Literal, Literal]]:
     ordered = sorted(lits)[:limit]
     return list(itertools.combinations(ordered, 2))
@@ -170,6 +172,9 @@ class FeatureStats:
     )
     _memo: dict[Any, float] = field(default_factory=dict, init=False, repr=False, compare=False)
     _near: dict[str, tuple[tuple[str, float], ...]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
+    _remembered: dict[Hashable, Any] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
 
@@ -313,6 +318,14 @@ class FeatureStats:
         st.posts = [(v, parse_postcondition(p)) for v, p in posts]
         return st
 
+    def remember(self, key: Hashable, compute: Callable[[], T]) -> T:
+        """``compute()``, once per ``key``: for values that depend only on these statistics
+        and the key (the counts do not change once built)."""
+        if key in self._remembered:
+            return self._remembered[key]
+        value = self._remembered[key] = compute()
+        return value
+
     # ------------------------------------------------------------------ overlap estimates
 
     def _indices(self) -> dict[str, OverlapIndex]:
@@ -382,7 +395,7 @@ def family_keys(family: str, post: frozenset[Literal]) -> frozenset[str]:
     if family == "a1":
         return frozenset(abstract_key(x) for x in post)
     # the pair keys are canonical in order, so unsorted pairs give the same set
-    pairs = itertools.combinations(post, 2) if len(post) <= _MAX_PAIR_LITERALS else _pairs(post)
+    pairs = itertools.combinations(post, 2) if len(post) <= MAX_PAIR_LITERALS else _pairs(post)
     if family == "c2":
         return frozenset(concrete_pair_key(a, b) for a, b in pairs)
     return frozenset(abstract_pair_key(a, b) for a, b in pairs)

@@ -112,7 +112,10 @@ def _reachable(obj: str, env: Environment) -> bool:
 
 
 def physically_plausible(
-    post: Iterable[Literal], env: Environment, states: StateTable | None = None
+    post: Iterable[Literal],
+    env: Environment,
+    states: StateTable | None = None,
+    memo: dict[Literal, bool] | None = None,
 ) -> bool:
     """Whether a ground postcondition could be achieved at all, judged from affordances.
 
@@ -123,24 +126,34 @@ def physically_plausible(
     something neither ``IsPlaceableIn`` nor graspable (for negated literals too); one object
     on or in two things; an object both held and put somewhere; a state the object's
     category never has (when ``states`` is given). These cost nothing next to a planner
-    call and none of them rejects a demonstrated training postcondition.
+    call and none of them rejects a demonstrated training postcondition. ``memo`` keeps
+    :func:`literal_plausible` per literal for one ``env`` and ``states`` (instantiation
+    judges the same literals in many mappings).
     """
     post = frozenset(post)
     supports: dict[str, str] = {}
     held: set[str] = set()
+    positive: set[Atom] = set()
+    negative: set[Atom] = set()
     for lit in post:
-        if not literal_plausible(lit, env, states):
+        good = memo.get(lit) if memo is not None else None
+        if good is None:
+            good = literal_plausible(lit, env, states)
+            if memo is not None:
+                memo[lit] = good
+        if not good:
             return False
-        if lit.negate() in post:
-            return False
+        a = lit.atom
         if lit.positive:
-            a = lit.atom
+            positive.add(a)
             if a.pred in ("On", "In"):
                 if supports.setdefault(a.args[0], a.args[1]) != a.args[1]:
                     return False
             elif a.pred == "Grasping":
                 held.add(a.args[1])
-    return not (held & supports.keys())
+        else:
+            negative.add(a)
+    return not (positive & negative) and not (held & supports.keys())
 
 
 def is_noop(post: Postcondition, env: Environment) -> bool:
@@ -360,12 +373,15 @@ def _valid_forms(
     variables = entry.variables
     out: list[LogicalForm] = []
     seen: set[Postcondition] = set()
+    memo: dict[Literal, bool] = {}
     for objs in itertools.product(*(domains[v] for v in variables)):
         if len(set(objs)) != len(objs):
             continue
         mapping = dict(zip(variables, objs, strict=True))
         post = entry.ground(mapping)
-        if post in seen or is_noop(post, env) or not physically_plausible(post, env, states):
+        if post in seen or is_noop(post, env):
+            continue
+        if not physically_plausible(post, env, states, memo):
             continue
         seen.add(post)
         form = LogicalForm.of(entry, mapping)
