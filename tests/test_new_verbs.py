@@ -102,6 +102,8 @@ def test_protocol_report_is_deterministic_and_has_the_control(demo) -> None:  # 
     first = run_protocol(*args).to_json()
     second = run_protocol(*args).to_json()
     assert json.dumps(first, sort_keys=True) == json.dumps(second, sort_keys=True)
+    shared = run_protocol(*args, jobs=2).to_json()  # two forked processes: the same report
+    assert json.dumps(shared, sort_keys=True) == json.dumps(first, sort_keys=True)
     overall = first["overall"]
     assert overall["clauses"] == len(cases)
     for side in ("hidden", "known"):

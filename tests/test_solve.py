@@ -155,3 +155,35 @@ def test_fast_downward_plans_for_veil_problems_validate(corpus, monkeypatch):
         assert sol.verified, (case, sol.message)
         checked += 1
     assert checked >= 3
+
+
+@pytest.mark.parametrize(
+    ("status", "calls"), [(PlanStatus.TIMEOUT, 1), (PlanStatus.UNSOLVABLE, 2)]
+)
+def test_full_problem_after_the_pruned_one_fails_but_not_after_a_timeout(status, calls):
+    """An idle box is pruned; when the pruned problem has no plan the full problem is planned,
+    but not when it ran out of time (the full problem is larger: it would too)."""
+    box = ObjectInfo("Box_1", frozenset({"IsGraspable"}))
+    env = Environment.make([*ENV.objects, box], ENV.atoms)
+    planner = ScriptedPlanner(status=status)
+    sol = solve_goal(env, GOAL, planner, memo=False, prune=True)
+    assert sol.status is status and planner.calls == calls
+
+
+def test_a_stored_proof_of_unsolvability_is_reused(tmp_path):
+    """A proven "unsolvable" in the plan cache answers the next run: the planner is not asked
+    again (only a stored *plan* that fails the simulator's check is dropped)."""
+    from dataclasses import replace
+
+    from envlex.planning.planners.base import PlanResult
+    from envlex.planning.planners.cache import CachedPlanner
+
+    class Prover(ScriptedPlanner):
+        def solve(self, domain, problem, timeout=None) -> PlanResult:
+            return replace(super().solve(domain, problem, timeout), proven=True)
+
+    inner = Prover(status=PlanStatus.UNSOLVABLE)
+    for _ in range(2):
+        sol = solve_goal(ENV, GOAL, CachedPlanner(inner, tmp_path), memo=False)
+        assert sol.status is PlanStatus.UNSOLVABLE
+    assert inner.calls == 1

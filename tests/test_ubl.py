@@ -384,11 +384,13 @@ class FakeSim:
 
 def test_system_statuses() -> None:
     model = _trained()
-    env = Environment.make(
-        [ObjectInfo("Robot"), ObjectInfo("Bowl_1"), ObjectInfo("Cup_1"), ObjectInfo("Table_1")], []
-    )
+    graspable, surface = frozenset({"IsGraspable"}), frozenset({"IsPlaceableOn"})
+    objs = [ObjectInfo("Robot"), ObjectInfo("Bowl_1", graspable), ObjectInfo("Cup_1", graspable)]
+    env = Environment.make([*objs, ObjectInfo("Table_1", surface)], [])
+    asked: list[frozenset] = []
 
     def solver(env, goal):  # type: ignore[no-untyped-def]
+        asked.append(goal)
         if any(lit.atom.pred == "On" for lit in goal):
             return None  # this fake planner cannot put things down
         return [Action("grasp", (next(iter(goal)).atom.args[1],))]
@@ -420,7 +422,15 @@ def test_system_statuses() -> None:
         "unparsed": 1,
         "unsatisfiable": 1,
         "absent_objects": 0,
+        "impossible": 0,
     }
+    assert pred.trace[3].extra["reason"] == "no plan" and len(asked) == 2
+    # a table nothing can be put on: the same goal is impossible, and no planner is asked
+    bare = Environment.make([*objs, ObjectInfo("Table_1")], [])
+    put = system.predict(TextInput(2, "", inp.clauses[3:], bare))
+    assert put.trace[0].extra["ubl"] == "unsatisfiable" and len(asked) == 2
+    assert put.trace[0].extra["reason"] == "physically impossible"
+    assert status_counts(put.trace)["impossible"] == 1 and put.trace[0].planner_calls == 0
     # an environment without shelves: the learned "shelf" items cannot be grounded there
     assert (
         system.model.best(

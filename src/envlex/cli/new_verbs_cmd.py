@@ -62,12 +62,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-cache", action="store_true", help="retrain the dev model instead of reading it"
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes; the report is identical to --jobs 1 (default: 2, or 1 on one "
+        "CPU)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from envlex.config import load_config
+    from envlex.pipeline.evaluate import cpus
     from envlex.pipeline.new_verbs import new_verbs
     from envlex.world.veil import load_corpus
 
@@ -75,6 +84,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--backoff-penalty must be a number >= 0, not {args.backoff_penalty}")
     if args.min_clauses < 1:
         raise InputError(f"--min-clauses must be at least 1, not {args.min_clauses}")
+    jobs = min(2, cpus()) if args.jobs is None else args.jobs
+    if jobs < 1:
+        raise InputError(f"--jobs must be at least 1, not {jobs}")
     report = new_verbs(
         load_corpus(args.corpus),
         load_config(getattr(args, "config", None)),
@@ -85,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         backoff=args.backoff,
         backoff_penalty=args.backoff_penalty,
+        jobs=jobs,
     )
     if args.json:
         print(json.dumps(report.to_json(), indent=2, sort_keys=True))

@@ -267,15 +267,18 @@ def run_protocol(
     comp: Components,
     cfg: InferenceConfig,
     fit_examples: Sequence[Any],
-    progress: Callable[[Iterable[Any]], Iterable[Any]] | None = None,
+    progress: Callable[[Iterable[Any], int], Iterable[Any]] | None = None,
     backoff: bool = False,
     backoff_penalty: float = 0.0,
+    jobs: int = 1,
 ) -> NewVerbReport:
-    """Predict every case with its verb hidden and known (``progress`` wraps the loop).
+    """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
+    results as they come).
 
     ``backoff``: the hidden verb also gets the entries of its nearest known verbs (the envlex
     system's verb back-off, :class:`~envlex.semantics.backoff.VerbBackoff` over the lexicon
-    without it)."""
+    without it). ``jobs > 1`` shares the cases among that many forked processes; the report
+    is the same as with one (cases are independent: the lexicon does not grow here)."""
     from envlex.model.envlex_system import BackoffEntries
     from envlex.semantics.backoff import VerbBackoff
 
@@ -288,17 +291,43 @@ def run_protocol(
         for v, (lex, _) in hidden.items()
     }
     report = NewVerbReport(tuple(verbs))
-    items: Iterable[VerbCase] = progress(cases) if progress else cases
-    for case in items:
-        lex_h, st_h = hidden[case.verb]
-        report.results.append(
-            CaseResult(
-                case,
-                predict_case(case, lex_h, st_h, weights, comps[case.verb], cfg),
-                predict_case(case, lexicon, stats, weights, comp, cfg),
-            )
-        )
+    _WORK.update(
+        cases=cases, hidden=hidden, comps=comps, lexicon=lexicon, stats=stats,
+        weights=weights, comp=comp, cfg=cfg,
+    )  # fmt: skip
+    try:
+        if jobs > 1 and len(cases) > 1:
+            import multiprocessing as mp
+
+            from envlex.workers import pool_worker_init
+
+            ctx = mp.get_context("fork")
+            with ctx.Pool(min(jobs, len(cases)), initializer=pool_worker_init) as pool:
+                # in case order whatever finishes first, so the report does not depend on jobs
+                done: Iterable[CaseResult] = pool.imap(_predict_both, range(len(cases)))
+                report.results.extend(progress(done, len(cases)) if progress else done)
+        else:
+            done = map(_predict_both, range(len(cases)))
+            report.results.extend(progress(done, len(cases)) if progress else done)
+    finally:
+        _WORK.clear()
     return report
+
+
+#: What :func:`_predict_both` reads (set before forking, inherited by the workers).
+_WORK: dict[str, Any] = {}
+
+
+def _predict_both(k: int) -> CaseResult:
+    """Case ``k`` predicted with its verb hidden and with it known."""
+    w = _WORK
+    case: VerbCase = w["cases"][k]
+    lex_h, st_h = w["hidden"][case.verb]
+    return CaseResult(
+        case,
+        predict_case(case, lex_h, st_h, w["weights"], w["comps"][case.verb], w["cfg"]),
+        predict_case(case, w["lexicon"], w["stats"], w["weights"], w["comp"], w["cfg"]),
+    )
 
 
 def new_verb_report(
@@ -312,6 +341,7 @@ def new_verb_report(
     progress: bool = False,
     backoff: bool = False,
     backoff_penalty: float = 0.0,
+    jobs: int = 1,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model."""
     from envlex.errors import InputError
@@ -341,6 +371,7 @@ def new_verb_report(
         _bar if progress and sys.stderr.isatty() else None,
         backoff=backoff,
         backoff_penalty=backoff_penalty,
+        jobs=jobs,
     )
     report.meta.update(
         seed=seed,
@@ -355,7 +386,7 @@ def new_verb_report(
     return report
 
 
-def _bar(items: Iterable[Any]) -> Iterable[Any]:
+def _bar(items: Iterable[Any], total: int) -> Iterable[Any]:
     from tqdm import tqdm
 
-    return tqdm(list(items), desc="new-verb clauses", unit="clause", file=sys.stderr)
+    return tqdm(items, total=total, desc="new-verb clauses", unit="clause", file=sys.stderr)

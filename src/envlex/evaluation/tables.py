@@ -199,7 +199,9 @@ def _ubl_notes(results: Sequence[SystemResult]) -> list[str]:
         f"- Of {n} clauses: {c['unparsed']} unparsed (no complete parse), "
         f"{c['unsatisfiable']} with an unsatisfiable best postcondition "
         f"({c['absent_objects']} naming objects absent from the environment, "
-        f"{c['unsatisfiable'] - c['absent_objects']} the planner cannot reach), "
+        f"{c['impossible']} physically impossible, "
+        f"{c['unsatisfiable'] - c['absent_objects'] - c['impossible']} the planner cannot "
+        "reach), "
         f"{c['ok']} planned.",
     ]
 

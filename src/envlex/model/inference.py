@@ -182,6 +182,7 @@ def candidates(
     explored = approximated = 0
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
+        shared: dict = {}  # valid mappings per body, for this clause's environment
         own = [(e, "lexicon", 0.0) for e in lexicon.entries(verb)[: cfg.max_entries]]
         if not own and comp.extra_entries is not None:
             own = [(e, "backoff", off) for e, off in comp.extra_entries(clause)]
@@ -197,6 +198,7 @@ def candidates(
                 keep=cfg.keep_per_entry,
                 ctx=gctx,
                 states=states,
+                shared=shared,
             )
             explored += int(res.explored)
             approximated += int(bool(res.approximated))

@@ -28,6 +28,7 @@ def new_verbs(
     progress: bool = False,
     backoff: bool = False,
     backoff_penalty: float | None = None,
+    jobs: int = 1,
 ) -> NewVerbReport:
     """The new-verb report of the dev model (trained or read from the model cache);
     ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``."""
@@ -45,6 +46,7 @@ def new_verbs(
         progress=progress,
         backoff=backoff,
         backoff_penalty=backoff_penalty,
+        jobs=jobs,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     return report

@@ -130,7 +130,8 @@ def solve_goal(
     (:class:`~envlex.protocols.PlanStore`) to keep; a cached plan that fails the check is
     dropped from the cache and planned afresh. With ``prune`` the planner first gets the
     problem without the environment's idle items (:mod:`envlex.planning.relevance`); when
-    that yields no plan that checks out in the full environment, the full problem is planned.
+    that yields no plan that checks out in the full environment, the full problem is planned
+    (not after a timeout: the full problem is larger).
     """
     steps = check_steps(shaping)
     if steps and simulator is None:
@@ -167,7 +168,9 @@ def solve_goal(
         limit = left if limit is None else min(limit, left)
     small = prune_env(env, goal) if prune else env
     solution = _plan_and_check(small, env, goal, planner, simulator, limit)
-    if small is not env and not (solution.ok and solution.verified is not None):
+    # The full problem holds the pruned one: where that ran out of time, so would it.
+    retry = solution.status is not PlanStatus.TIMEOUT
+    if small is not env and retry and not (solution.ok and solution.verified is not None):
         left = time_left()
         if left is None or left > 0:
             limit = limit if left is None else (left if limit is None else min(limit, left))
@@ -197,8 +200,11 @@ def _plan_and_check(
     domain = pddl.domain_text()
     result = planner.solve(domain, problem, limit)
     solution = _decode_and_check(env, goal, problem, result, simulator)
-    if result.cached and not solution.ok and isinstance(planner, PlanStore):
-        planner.forget(domain, problem)  # a stored answer that does not check out
+    # A stored plan that does not check out is dropped; a stored proof of unsolvability is
+    # an answer (dropping it planned every unsolvable problem again on every run).
+    stale = result.cached and result.status is PlanStatus.SOLVED and not solution.ok
+    if stale and isinstance(planner, PlanStore):
+        planner.forget(domain, problem)
         result = planner.solve(domain, problem, limit)
         solution = _decode_and_check(env, goal, problem, result, simulator)
     if solution.verified and isinstance(planner, PlanStore):

@@ -363,15 +363,46 @@ def _restrict(
 _WIDENINGS = 3
 
 
+#: Valid mappings (sorted items) with their postconditions, per body and domains: entries of
+#: one verb often share a body (learned from several clauses, anchored differently).
+Mapped = tuple[tuple[tuple[str, str], ...], Postcondition]
+ValidMemo = dict[tuple[Postcondition, tuple[tuple[str, ...], ...]], list[Mapped]]
+
+
 def _valid_forms(
     entry: LexicalEntry,
     domains: Mapping[str, Sequence[str]],
     env: Environment,
     states: StateTable | None,
+    shared: ValidMemo | None = None,
 ) -> list[LogicalForm]:
-    """The forms of every injective mapping within ``domains`` that is plausible, no no-op."""
+    """The forms of every injective mapping within ``domains`` that is plausible, no no-op.
+
+    ``shared`` (one per environment and ``states``) keeps the valid mappings of each body
+    and domains for the next entry with the same body."""
     variables = entry.variables
-    out: list[LogicalForm] = []
+    key = (entry.body, tuple(tuple(domains[v]) for v in variables))
+    valid = shared.get(key) if shared is not None else None
+    if valid is None:
+        valid = _valid_mappings(entry, domains, env, states)
+        if shared is not None:
+            shared[key] = valid
+    out = []
+    for items, post in valid:
+        form = LogicalForm(entry, items)
+        form.__dict__["postcondition"] = post  # already grounded: fill the cached property
+        out.append(form)
+    return out
+
+
+def _valid_mappings(
+    entry: LexicalEntry,
+    domains: Mapping[str, Sequence[str]],
+    env: Environment,
+    states: StateTable | None,
+) -> list[Mapped]:
+    variables = entry.variables
+    out: list[Mapped] = []
     seen: set[Postcondition] = set()
     memo: dict[Literal, bool] = {}
     for objs in itertools.product(*(domains[v] for v in variables)):
@@ -384,9 +415,7 @@ def _valid_forms(
         if not physically_plausible(post, env, states, memo):
             continue
         seen.add(post)
-        form = LogicalForm.of(entry, mapping)
-        form.__dict__["postcondition"] = post  # already grounded: fill the cached property
-        out.append(form)
+        out.append((tuple(sorted(mapping.items())), post))
     return out
 
 
@@ -420,13 +449,15 @@ def instantiate(
     ctx: Context = None,
     keep: int = 5,
     states: StateTable | None = None,
+    shared: ValidMemo | None = None,
 ) -> InstantiationResult:
     """The mappings ξi of ``entry`` in ``env`` with the highest ``score``, best first.
 
     At most ``keep`` forms are returned (ties broken by the form's text, so the order is
     deterministic). ``grounder.rho(desc, obj, env, ctx)`` is only called when the
     approximation is needed. ``states`` (category → state names) lets impossible state
-    atoms be rejected before scoring.
+    atoms be rejected before scoring. ``shared``, a dict the caller keeps for one clause
+    (one ``env`` and ``states``), lets entries with the same body share their valid mappings.
     """
     STATS["calls"] += 1
     domains = variable_domains(entry, env, states, top_k=top_k)
@@ -436,16 +467,20 @@ def instantiate(
         STATS["approximated"] += 1
         rho = _rho_table(clause, env, grounder, ctx)
         k, limit = top_k, exact_limit
-        valid = _valid_forms(entry, _restrict(domains, entry, env, rho, k, limit), env, states)
+        valid = _valid_forms(
+            entry, _restrict(domains, entry, env, rho, k, limit), env, states, shared
+        )
         # The cut may leave only clashing objects (two variables wanting the same one):
         # widen it a few times before giving up on the entry.
         for _ in range(_WIDENINGS):
             if valid:
                 break
             k, limit = k * 2, limit * 4
-            valid = _valid_forms(entry, _restrict(domains, entry, env, rho, k, limit), env, states)
+            valid = _valid_forms(
+                entry, _restrict(domains, entry, env, rho, k, limit), env, states, shared
+            )
     else:
-        valid = _valid_forms(entry, domains, env, states)
+        valid = _valid_forms(entry, domains, env, states, shared)
     scored = [(float(score(form)), form) for form in valid]
     STATS["explored"] += len(scored)
     if not scored:

@@ -8,7 +8,10 @@ trace says in ``extra["ubl"]`` what happened:
 
 * ``unparsed`` — no complete parse (a word or phrase the lexicon does not cover);
 * ``unsatisfiable`` — parses exist, but every one names an object absent from this
-  environment, or the planner finds no plan for the best one (``extra["reason"]`` says which);
+  environment, or the best one is physically impossible (an object on or in two things, held
+  and put somewhere, …: :func:`~envlex.semantics.instantiate.physically_plausible`, the check
+  every model row applies to its candidates, so such goals cost no planner call, which could
+  only time out on them), or the planner finds no plan for it (``extra["reason"]`` says which);
 * ``ok`` — a plan was found (possibly empty: the postcondition held already).
 
 The first two contribute no actions.
@@ -21,6 +24,7 @@ from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from envlex.language.grounding import GroundingContext
+from envlex.semantics.instantiate import physically_plausible
 from envlex.semantics.logical_form import Postcondition, format_postcondition
 from envlex.ubl.chart import viterbi_leaves
 from envlex.ubl.learn import UBLModel, clause_tokens
@@ -85,10 +89,13 @@ class UBLSystem:
             str(leaf) for _, _, leaf in viterbi_leaves(chart, chosen) if isinstance(leaf, LexItem)
         ]
         holds = env.holds(post)
-        plan = () if holds else self.solver(env, post)
+        possible = holds or physically_plausible(post, env)
+        plan = () if holds else (self.solver(env, post) if possible else None)
         status, reason = ("ok", "") if plan is not None else ("unsatisfiable", "no plan")
         if holds:
             reason = "holds already"
+        elif not possible:
+            reason = "physically impossible"
         acts = tuple(plan or ())
         return acts, ClauseTrace(
             clause=str(clause),
@@ -96,7 +103,7 @@ class UBLSystem:
             source="ubl",
             origin=" + ".join(items),
             explored=len(scored),
-            planner_calls=0 if holds else 1,
+            planner_calls=0 if holds or not possible else 1,
             plan=tuple(str(a) for a in acts),
             extra={**base, "ubl": status, "reason": reason},
         )
@@ -104,12 +111,16 @@ class UBLSystem:
 
 def status_counts(traces: Iterable[ClauseTrace]) -> dict[str, int]:
     """How many clauses were ``ok``, ``unparsed``, ``unsatisfiable``, and how many of the
-    unsatisfiable ones named an absent object (``absent_objects``)."""
+    unsatisfiable ones named an absent object (``absent_objects``) or asked for something
+    physically impossible (``impossible``)."""
     c: Counter[str] = Counter()
     for t in traces:
         status = t.extra.get("ubl")
         if status in STATUSES:
             c[status] += 1
-            if status == "unsatisfiable" and str(t.extra.get("reason", "")).startswith("absent"):
+            reason = str(t.extra.get("reason", ""))
+            if status == "unsatisfiable" and reason.startswith("absent"):
                 c["absent_objects"] += 1
-    return {k: c.get(k, 0) for k in (*STATUSES, "absent_objects")}
+            if status == "unsatisfiable" and reason == "physically impossible":
+                c["impossible"] += 1
+    return {k: c.get(k, 0) for k in (*STATUSES, "absent_objects", "impossible")}
