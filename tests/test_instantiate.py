@@ -5,13 +5,9 @@ from __future__ import annotations
 from fakes import NameGrounder
 
 from envlex.semantics import instantiate as inst_mod
-from envlex.semantics.instantiate import (
-    anchor_compatibility,
-    instantiate,
-    physically_plausible,
-    variable_domains,
-)
+from envlex.semantics.instantiate import anchor_compatibility, instantiate, variable_domains
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, parse_postcondition
+from envlex.semantics.plausibility import physically_plausible
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.instruction import Clause, Description
 

@@ -8,7 +8,6 @@ import time
 import pytest
 
 from envlex.errors import InputError
-from envlex.semantics.instantiate import physically_plausible
 from envlex.semantics.lexicon import (
     Lexicon,
     induce_lexicon,
@@ -18,6 +17,7 @@ from envlex.semantics.lexicon import (
     verb_key,
 )
 from envlex.semantics.logical_form import LexicalEntry, parse_postcondition
+from envlex.semantics.plausibility import physically_plausible
 from envlex.world.action import Action
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.instruction import Clause, Description

@@ -37,14 +37,21 @@ from typing import Any
 from envlex.language.grounding import GroundingContext
 from envlex.protocols import Grounder
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition
-from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
+from envlex.semantics.plausibility import (
+    StateTable,
+    can_have_state,
+    is_noop,
+    physically_plausible,
+    placeable_in,
+    reachable,
+)
+from envlex.world.environment import ROBOT, Environment, Literal, category_of
 from envlex.world.instruction import Clause
 
 #: Module-level counters: ``calls``, ``approximated``, ``explored``, ``empty`` (no valid mapping).
 STATS: Counter[str] = Counter()
 
 Score = Callable[[LogicalForm], float]
-StateTable = Mapping[str, Iterable[str]]
 #: What grounding may use besides the clause (see :class:`~envlex.protocols.Grounder`).
 Context = GroundingContext | None
 
@@ -57,108 +64,6 @@ def reset_stats() -> None:
 def approximation_rate() -> float:
     """The share of :func:`instantiate` calls since the last reset that used the approximation."""
     return STATS["approximated"] / STATS["calls"] if STATS["calls"] else 0.0
-
-
-# --------------------------------------------------------------------------- plausibility
-
-
-def can_have_state(obj: str, state: str, env: Environment, states: StateTable | None) -> bool:
-    """Whether ``obj`` may have boolean state ``state``; unknown categories are allowed."""
-    if states is None:
-        return True
-    known = states.get(category_of(obj))
-    if known is None:
-        return True
-    return state in known or state in env.states(obj)
-
-
-def _in_target(obj: str, env: Environment) -> bool:
-    # In VEIL-500 things also go *into* graspable containers (a CD into the Xbox, ramen into
-    # the kettle) through insert/add, so IsPlaceableIn alone would reject real goals.
-    return env.has(obj, "IsPlaceableIn") or env.has(obj, "IsGraspable")
-
-
-def literal_plausible(lit: Literal, env: Environment, states: StateTable | None = None) -> bool:
-    """Cheap per-literal checks from the static affordances (see :func:`physically_plausible`)."""
-    a = lit.atom
-    args = a.args
-    known = env.by_name
-    if a.pred == "state":
-        if len(args) != 2 or args[0] not in known or args[0] == ROBOT:
-            return False
-        return can_have_state(args[0], args[1], env, states)
-    if len(args) != 2 or any(x not in known and x != ROBOT for x in args) or args[0] == args[1]:
-        return False
-    x, y = args
-    if a.pred == "Near":
-        # Walking up to what the robot already holds is never demonstrated (none of the 528
-        # positive Near atoms of the training postconditions is about an object held before).
-        held = lit.positive and Atom("Grasping", (ROBOT, y)) in env.atoms
-        return x == ROBOT and _reachable(y, env) and not held
-    if a.pred == "Grasping":
-        return x == ROBOT and env.has(y, "IsGraspable")
-    if a.pred in ("On", "In"):
-        if ROBOT in args or not env.has(x, "IsGraspable"):
-            return False
-        return env.has(y, "IsPlaceableOn") if a.pred == "On" else _in_target(y, env)
-    return False
-
-
-def _reachable(obj: str, env: Environment) -> bool:
-    # The robot only moves to whole objects; parts (buttons, knobs, doors) have no
-    # affordances in VEIL-500 and never appear in a demonstrated Near atom.
-    info = env.by_name.get(obj)
-    return info is not None and obj != ROBOT and bool(info.affordances)
-
-
-def physically_plausible(
-    post: Iterable[Literal],
-    env: Environment,
-    states: StateTable | None = None,
-    memo: dict[Literal, bool] | None = None,
-) -> bool:
-    """Whether a ground postcondition could be achieved at all, judged from affordances.
-
-    Rejects: unknown objects; a literal with its own negation; Near/Grasping not by the
-    robot; the robot near an object part (no affordances) or becoming near an object it
-    already holds; grasping a non-graspable object;
-    a non-graspable object on/in something, or on something not ``IsPlaceableOn`` / in
-    something neither ``IsPlaceableIn`` nor graspable (for negated literals too); one object
-    on or in two things; an object both held and put somewhere; a state the object's
-    category never has (when ``states`` is given). These cost nothing next to a planner
-    call and none of them rejects a demonstrated training postcondition. ``memo`` keeps
-    :func:`literal_plausible` per literal for one ``env`` and ``states`` (instantiation
-    judges the same literals in many mappings).
-    """
-    post = frozenset(post)
-    supports: dict[str, str] = {}
-    held: set[str] = set()
-    positive: set[Atom] = set()
-    negative: set[Atom] = set()
-    for lit in post:
-        good = memo.get(lit) if memo is not None else None
-        if good is None:
-            good = literal_plausible(lit, env, states)
-            if memo is not None:
-                memo[lit] = good
-        if not good:
-            return False
-        a = lit.atom
-        if lit.positive:
-            positive.add(a)
-            if a.pred in ("On", "In"):
-                if supports.setdefault(a.args[0], a.args[1]) != a.args[1]:
-                    return False
-            elif a.pred == "Grasping":
-                held.add(a.args[1])
-        else:
-            negative.add(a)
-    return not (positive & negative) and not (held & supports.keys())
-
-
-def is_noop(post: Postcondition, env: Environment) -> bool:
-    """Whether ``post`` already holds in ``env`` (the planner would do nothing)."""
-    return env.holds(post)
 
 
 # --------------------------------------------------------------------------- domains
@@ -186,7 +91,7 @@ def _fits_unary(
             continue
         i = a.args.index(var)
         if a.pred in ("Near", "Grasping"):
-            if i == 0 or not _reachable(obj, env):
+            if i == 0 or not reachable(obj, env):
                 return False
             if a.pred == "Grasping" and not env.has(obj, "IsGraspable"):
                 return False
@@ -194,7 +99,7 @@ def _fits_unary(
             if i == 0 and not env.has(obj, "IsGraspable"):
                 return False
             if i == 1 and not (
-                env.has(obj, "IsPlaceableOn") if a.pred == "On" else _in_target(obj, env)
+                env.has(obj, "IsPlaceableOn") if a.pred == "On" else placeable_in(obj, env)
             ):
                 return False
     return True

@@ -26,13 +26,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from envlex.protocols import Grounder
-from envlex.semantics.instantiate import (
-    Context,
-    Score,
-    StateTable,
-    literal_plausible,
-    physically_plausible,
-)
+from envlex.semantics.instantiate import Context, Score
 from envlex.semantics.logical_form import (
     LexicalEntry,
     LogicalForm,
@@ -40,6 +34,7 @@ from envlex.semantics.logical_form import (
     objects_of,
     substitute,
 )
+from envlex.semantics.plausibility import StateTable, literal_plausible, physically_plausible
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 from envlex.world.instruction import Clause
 

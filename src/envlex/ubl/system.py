@@ -9,7 +9,7 @@ trace says in ``extra["ubl"]`` what happened:
 * ``unparsed`` — no complete parse (a word or phrase the lexicon does not cover);
 * ``unsatisfiable`` — parses exist, but every one names an object absent from this
   environment, or the best one is physically impossible (an object on or in two things, held
-  and put somewhere, …: :func:`~envlex.semantics.instantiate.physically_plausible`, the check
+  and put somewhere, …: :func:`~envlex.semantics.plausibility.physically_plausible`, the check
   every model row applies to its candidates, so such goals cost no planner call, which could
   only time out on them), or the planner finds no plan for it (``extra["reason"]`` says which);
 * ``ok`` — a plan was found (possibly empty: the postcondition held already).
@@ -24,8 +24,8 @@ from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from envlex.language.grounding import GroundingContext
-from envlex.semantics.instantiate import physically_plausible
 from envlex.semantics.logical_form import Postcondition, format_postcondition
+from envlex.semantics.plausibility import physically_plausible
 from envlex.ubl.chart import viterbi_leaves
 from envlex.ubl.learn import UBLModel, clause_tokens
 from envlex.ubl.lexicon import LexItem, np_seeds
