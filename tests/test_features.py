@@ -301,3 +301,19 @@ def test_shared_probability_features_equal_a_fresh_computation() -> None:
     assert features(clash, cc, st)[3:11].tolist() == _prob_features(
         clash.postcondition, "put", stats(), None, entry.body
     )
+
+
+def test_features_without_the_environment_give_the_masked_score() -> None:
+    """``with_env=False`` zeroes exactly the environment features, so a score whose weights
+    mask them (how mappings are chosen) is the same as with every feature computed."""
+    env = kitchen()
+    clause = Clause("put", (Description.from_text("cup"), Description.from_text("table")))
+    cc = ClauseContext(clause, env, HeadGrounder(), verb="put")
+    lf = form("(On Cup_1 Table_1) & !(On Cup_1 Sink_1)")
+    full, bare = features(lf, cc, stats()), features(lf, cc, stats(), with_env=False)
+    env_ix = [INDEX[n] for n in ENV_FEATURES]
+    assert all(full[i] > 0 for i in env_ix) and not bare[env_ix].any()
+    others = [i for i in range(len(FEATURE_NAMES)) if i not in env_ix]
+    assert full[others].tolist() == bare[others].tolist()
+    w = np.linspace(-1.0, 1.0, len(FEATURE_NAMES)) * env_mask()
+    assert float(full @ w) == float(bare @ w)

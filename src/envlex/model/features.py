@@ -384,11 +384,15 @@ def features(
     stats: FeatureStats,
     prev: LogicalForm | None = None,
     source: str = "lexicon",
+    with_env: bool = True,
 ) -> np.ndarray:
-    """φ for candidate ``lf`` of clause ``cc`` following ``prev`` (z_{i-1}); order FEATURE_NAMES."""
+    """φ for candidate ``lf`` of clause ``cc`` following ``prev`` (z_{i-1}); order FEATURE_NAMES.
+
+    ``with_env=False`` leaves the environment features (:data:`ENV_FEATURES`) at 0, for a
+    score whose weights mask them anyway (choosing mappings): the product is the same."""
     post = lf.postcondition
     precision, recall = _correlation(lf, cc)
-    false_share, object_change = _env_features(post, cc)
+    false_share, object_change = _env_features(post, cc) if with_env else (0.0, 0.0)
     key = _category_key(lf)
     vec = [
         1.0 if source == "search" else 0.0,

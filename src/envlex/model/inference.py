@@ -171,7 +171,10 @@ def candidates(
 
     def scorer(source: str) -> Callable[[LogicalForm], float]:
         def score(lf: LogicalForm) -> float:
-            return float(feats(lf, source) @ gen_weights)
+            # gen_weights are 0 at the environment features: they need not be computed for
+            # the many mappings scored here, only for the forms kept (``feats``, below)
+            vec = features(lf, cc, stats, prev_form, source, with_env=False)
+            return float(vec @ gen_weights)
 
         return score
 
