@@ -131,9 +131,13 @@ class ClauseContext:
     _cols: dict[str, tuple[float, ...]] = field(default_factory=dict, repr=False)
     _sims: dict[tuple[int, str, str], float] = field(default_factory=dict, repr=False)
     _targets: list[tuple[str, tuple[str, str]] | None] | None = field(default=None, repr=False)
-    _trans: dict[tuple[int, LogicalForm, frozenset[Literal]], float] = field(
+    _trans: dict[tuple[int, int, frozenset[Literal]], float] = field(
         default_factory=dict, repr=False
     )
+    _corr: dict[frozenset[str], tuple[float, float]] = field(default_factory=dict, repr=False)
+    # the z_{i-1} forms _trans is keyed by (by identity: hashing a form costs more than the
+    # lookup saves), kept alive so that their ids stay theirs while this context lives
+    _prevs: dict[int, LogicalForm] = field(default_factory=dict, repr=False)
 
     def prob_memo(self, stats: FeatureStats) -> dict[ProbKey, ProbRow]:
         """This clause's memo of literal and pair probabilities under ``stats``."""
@@ -182,7 +186,17 @@ def _mean(xs: Sequence[float]) -> float:
 
 
 def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:
-    objs = [o for o in lf.objects if o not in CONSTANTS]
+    # A function of the form's set of objects: many entries map their variables to the same
+    # objects, so it is kept per set for the clause.
+    key = frozenset(o for _, o in lf.mapping)
+    found = cc._corr.get(key)
+    if found is None:
+        found = cc._corr[key] = _object_correlation(sorted(key), cc)
+    return found
+
+
+def _object_correlation(objects: Sequence[str], cc: ClauseContext) -> tuple[float, float]:
+    objs = [o for o in objects if o not in CONSTANTS]
     nd = len(cc.clause.descriptions)
     if not objs or not nd:
         return 0.0, 0.0
@@ -371,7 +385,8 @@ def _form_transition(
         return 0.0
     # an injective grounding of a fully abstract body has the body's abstract keys
     body = lf.entry.body if abstract else lf.postcondition
-    key = (id(st), prev, body)
+    cc._prevs.setdefault(id(prev), prev)
+    key = (id(st), id(prev), body)
     found = cc._trans.get(key)
     if found is None:
         found = cc._trans[key] = _transition(lf.postcondition, prev, st)
