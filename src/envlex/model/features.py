@@ -355,12 +355,13 @@ def _fully_abstract(body: frozenset[Literal]) -> bool:
 def _category_key(lf: LogicalForm) -> tuple[tuple[str, str], ...] | None:
     """The mapping with objects reduced to their categories, when the form's probability
     features are a function of it and of the body (see :func:`_fully_abstract`); else None."""
-    objs = [o for _, o in lf.mapping]
-    if len(set(objs)) != len(objs) or not _fully_abstract(lf.entry.body):
+    entry = lf.entry
+    if not _fully_abstract(entry.body) or len(lf.mapping) != len(entry.variables):
         return None
-    if any(o in CONSTANTS for o in objs) or len(objs) != len(lf.entry.variables):
+    objs = {o for _, o in lf.mapping}
+    if len(objs) != len(lf.mapping) or not objs.isdisjoint(CONSTANTS):
         return None
-    return tuple((v, category_of(o)) for v, o in lf.mapping)
+    return tuple([(v, category_of(o)) for v, o in lf.mapping])
 
 
 def _form_probs(

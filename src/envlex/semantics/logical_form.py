@@ -200,8 +200,13 @@ class LexicalEntry:
         return objects_of(self.body)
 
     @property
-    def anchor(self) -> dict[str, str]:
-        return dict(self.anchoring)
+    def anchor(self) -> Mapping[str, str]:
+        """ξ as a mapping (read-only; made once: features read it for every mapping)."""
+        return self._anchor
+
+    @cached_property
+    def _anchor(self) -> Mapping[str, str]:
+        return dict(self.anchoring)  # a plain dict, so that entries still pickle
 
     def ground(self, mapping: Mapping[str, str]) -> Postcondition:
         """The postcondition for a mapping of every variable to an object."""
