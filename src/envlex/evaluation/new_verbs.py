@@ -292,9 +292,15 @@ def run_protocol(
     }
     report = NewVerbReport(tuple(verbs))
     _WORK.update(
-        cases=cases, hidden=hidden, comps=comps, lexicon=lexicon, stats=stats,
-        weights=weights, comp=comp, cfg=cfg,
-    )  # fmt: skip
+        cases=cases,
+        hidden=hidden,
+        comps=comps,
+        lexicon=lexicon,
+        stats=stats,
+        weights=weights,
+        comp=comp,
+        cfg=cfg,
+    )
     try:
         if jobs > 1 and len(cases) > 1:
             import multiprocessing as mp
@@ -303,7 +309,7 @@ def run_protocol(
 
             ctx = mp.get_context("fork")
             with ctx.Pool(min(jobs, len(cases)), initializer=pool_worker_init) as pool:
-                # in case order whatever finishes first, so the report does not depend on jobs
+                # imap answers in case order, so the report does not depend on jobs
                 done: Iterable[CaseResult] = pool.imap(_predict_both, range(len(cases)))
                 report.results.extend(progress(done, len(cases)) if progress else done)
         else:

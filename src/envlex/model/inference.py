@@ -32,7 +32,7 @@ from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_left
 from envlex.protocols import Grounder, Lexicon, Planner, Simulator
-from envlex.semantics.instantiate import InstantiationResult, instantiate
+from envlex.semantics.instantiate import InstantiationResult, ValidMemo, instantiate
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, format_postcondition
 from envlex.semantics.search import SearchResult, search
 from envlex.world.action import Action
@@ -185,7 +185,7 @@ def candidates(
     explored = approximated = 0
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
-        shared: dict = {}  # valid mappings per body, for this clause's environment
+        shared: ValidMemo = {}  # valid mappings per body, for this clause's environment
         own = [(e, "lexicon", 0.0) for e in lexicon.entries(verb)[: cfg.max_entries]]
         if not own and comp.extra_entries is not None:
             own = [(e, "backoff", off) for e, off in comp.extra_entries(clause)]

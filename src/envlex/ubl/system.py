@@ -10,8 +10,9 @@ trace says in ``extra["ubl"]`` what happened:
 * ``unsatisfiable`` — parses exist, but every one names an object absent from this
   environment, or the best one is physically impossible (an object on or in two things, held
   and put somewhere, …: :func:`~envlex.semantics.plausibility.physically_plausible`, the check
-  every model row applies to its candidates, so such goals cost no planner call, which could
-  only time out on them), or the planner finds no plan for it (``extra["reason"]`` says which);
+  every model row applies to its candidates: such goals get no planner call, on which the
+  planner only ran out of time), or the planner finds no plan for it (``extra["reason"]``
+  says which);
 * ``ok`` — a plan was found (possibly empty: the postcondition held already).
 
 The first two contribute no actions.
