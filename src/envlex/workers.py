@@ -9,7 +9,21 @@ which the parent handles.
 
 from __future__ import annotations
 
+import os
 import signal
+
+
+def cpus() -> int:
+    """CPUs this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+def default_jobs() -> int:
+    """Worker processes when none are asked for: two where two CPUs are available, else one."""
+    return min(2, cpus())
 
 
 def pool_worker_init() -> None:

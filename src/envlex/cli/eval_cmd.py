@@ -11,7 +11,8 @@ from envlex.cli.demo_cmd import print_demo
 from envlex.config import load_config
 from envlex.errors import InputError
 from envlex.evaluation.rows import ROW_KEYS
-from envlex.pipeline.evaluate import cpus, evaluate
+from envlex.pipeline.evaluate import evaluate
+from envlex.workers import default_jobs
 from envlex.world.veil import find_corpus, load_corpus, missing_corpus_message
 
 NAME = "eval"
@@ -88,7 +89,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if getattr(args, "jobs", None) is None:
-        args.jobs = min(2, cpus())
+        args.jobs = default_jobs()
     if args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {args.jobs}")
     if args.limit is not None and args.limit < 1:

@@ -76,15 +76,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from envlex.config import load_config
-    from envlex.pipeline.evaluate import cpus
     from envlex.pipeline.new_verbs import new_verbs
+    from envlex.workers import default_jobs
     from envlex.world.veil import load_corpus
 
     if args.backoff_penalty is not None and not args.backoff_penalty >= 0:
         raise InputError(f"--backoff-penalty must be a number >= 0, not {args.backoff_penalty}")
     if args.min_clauses < 1:
         raise InputError(f"--min-clauses must be at least 1, not {args.min_clauses}")
-    jobs = min(2, cpus()) if args.jobs is None else args.jobs
+    jobs = default_jobs() if args.jobs is None else args.jobs
     if jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {jobs}")
     report = new_verbs(

@@ -170,11 +170,11 @@ class FeatureStats:
     _overlap: dict[str, OverlapIndex] | None = field(
         default=None, init=False, repr=False, compare=False
     )
-    _memo: dict[Any, float] = field(default_factory=dict, init=False, repr=False, compare=False)
-    _near: dict[str, tuple[tuple[str, float], ...]] = field(
+    # overlap estimates and whatever :meth:`remember` is asked to keep
+    _memo: dict[Hashable, Any] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
-    _remembered: dict[Hashable, Any] = field(
+    _near: dict[str, tuple[tuple[str, float], ...]] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
 
@@ -321,9 +321,9 @@ class FeatureStats:
     def remember(self, key: Hashable, compute: Callable[[], T]) -> T:
         """``compute()``, once per ``key``: for values that depend only on these statistics
         and the key (the counts do not change once built)."""
-        if key in self._remembered:
-            return self._remembered[key]
-        value = self._remembered[key] = compute()
+        if key in self._memo:
+            return self._memo[key]
+        value = self._memo[key] = compute()
         return value
 
     # ------------------------------------------------------------------ overlap estimates

@@ -133,13 +133,9 @@ def build_instances(
 def train_jobs() -> int:
     """Processes that build the tuning instances: two when the machine has two CPUs (training
     runs before any system, so the second CPU is idle), else one."""
-    import os
+    from envlex.workers import default_jobs
 
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:
-        cpus = os.cpu_count() or 1
-    return min(2, cpus)
+    return default_jobs()
 
 
 #: What the workers of :func:`build_instances` need (set before forking, inherited).

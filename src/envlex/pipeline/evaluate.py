@@ -8,7 +8,6 @@ finishes (``table3.md``, ``table3.csv``, ``examples.jsonl``, ``run.json``).
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from envlex.evaluation.rows import select_rows
 from envlex.evaluation.runner import SystemResult, run_experiment
 from envlex.evaluation.tables import ResultWriter, new_clause_report, versions
 from envlex.pipeline.core import Pipeline
+from envlex.workers import cpus
 from envlex.world.corpus_check import digest_record
 from envlex.world.veil import Corpus
 
@@ -36,14 +36,6 @@ class Evaluation:
     @property
     def table_markdown(self) -> str:
         return (self.directory / "table3.md").read_text(encoding="utf-8")
-
-
-def cpus() -> int:
-    """CPUs this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:
-        return os.cpu_count() or 1
 
 
 def evaluate(

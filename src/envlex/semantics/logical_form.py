@@ -199,14 +199,10 @@ class LexicalEntry:
     def variables(self) -> tuple[str, ...]:
         return objects_of(self.body)
 
-    @property
+    @cached_property  # read for every mapping the features score: made once
     def anchor(self) -> Mapping[str, str]:
-        """ξ as a mapping (read-only; made once: features read it for every mapping)."""
-        return self._anchor
-
-    @cached_property
-    def _anchor(self) -> Mapping[str, str]:
-        return dict(self.anchoring)  # a plain dict, so that entries still pickle
+        """ξ as a mapping (read-only)."""
+        return dict(self.anchoring)
 
     def ground(self, mapping: Mapping[str, str]) -> Postcondition:
         """The postcondition for a mapping of every variable to an object."""

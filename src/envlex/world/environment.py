@@ -124,7 +124,6 @@ class Literal:
 
 
 @lru_cache(maxsize=1 << 16)
-@lru_cache(maxsize=1 << 16)  # asked for thousands of times per clause, of few names
 def category_of(name: str) -> str:
     """Category of a name: ``Mug_1`` → ``Mug``, ``Tv_1PowerButton`` → ``TvPowerButton``."""
     return re.sub(r"_\d+", "", name)
