@@ -111,7 +111,7 @@ def csv_without_seconds(path) -> list[list[str]]:
 def test_select_rows_order_parser_and_errors() -> None:
     assert [r.key for r in select_rows("full,chance")] == ["chance", "full"]
     assert [r.key for r in select_rows(None)] == [r.key for r in ROWS if r.default]
-    assert select_rows("envlex-style")[0].key == "envlex-style"  # by name only
+    assert select_rows("envlex-style")[0].key == "envlex-style"
     rows = select_rows("full,full-envlex", parser="envlex")
     assert [r.parser for r in rows] == ["envlex", "envlex"]
     assert select_rows("full")[0].parser == "corpus"

@@ -57,6 +57,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(default: [envlex] backoff_penalty)",
     )
     p.add_argument(
+        "--ranker",
+        action="store_true",
+        help="the envlex system's sparse ranker orders the candidates (its indicators of the "
+        "hidden verb set to 0)",
+    )
+    p.add_argument(
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"
     )
     p.add_argument(
@@ -98,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
         backoff=args.backoff,
         backoff_penalty=args.backoff_penalty,
         jobs=jobs,
+        ranker=args.ranker,
     )
     if args.json:
         print(json.dumps(report.to_json(), indent=2, sort_keys=True))

@@ -43,6 +43,7 @@ from envlex.language.lexical import verb_key
 from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
+from envlex.model.ranker import Reranker, SparseRanker
 from envlex.semantics.lexicon import Lexicon, training_instances
 from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
 from envlex.world.action import Action
@@ -271,13 +272,16 @@ def run_protocol(
     backoff: bool = False,
     backoff_penalty: float = 0.0,
     jobs: int = 1,
+    ranker: SparseRanker | None = None,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
 
     ``backoff``: the hidden verb also gets the entries of its nearest known verbs (the envlex
     system's verb back-off, :class:`~envlex.semantics.backoff.VerbBackoff` over the lexicon
-    without it). ``jobs > 1`` shares the cases among that many forked processes; the report
+    without it). ``ranker``: candidates are ordered by the envlex system's sparse ranker, with
+    every indicator naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) on the
+    hidden side. ``jobs > 1`` shares the cases among that many forked processes; the report
     is the same as with one (cases are independent: the lexicon does not grow here)."""
     from envlex.model.envlex_system import BackoffEntries
     from envlex.semantics.backoff import VerbBackoff
@@ -290,6 +294,9 @@ def run_protocol(
         else comp
         for v, (lex, _) in hidden.items()
     }
+    if ranker is not None:
+        comps = {v: replace(c, rerank=Reranker(ranker.without_verb(v))) for v, c in comps.items()}
+        comp = replace(comp, rerank=Reranker(ranker))
     report = NewVerbReport(tuple(verbs))
     _WORK.update(
         cases=cases,
@@ -348,6 +355,7 @@ def new_verb_report(
     backoff: bool = False,
     backoff_penalty: float = 0.0,
     jobs: int = 1,
+    ranker: bool = False,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model."""
     from envlex.errors import InputError
@@ -365,6 +373,8 @@ def new_verb_report(
     verbs = protocol_verbs(fit_examples, min_clauses)
     cases = verb_cases(corpus.examples(dev), verbs, cfg.recent)
     weights = model.weights if variant_weights == "full" else model.weights_no_env
+    if ranker and model.ranker is None:
+        raise InputError("the dev model has no sparse ranker (retrain it)")
     report = run_protocol(
         cases,
         verbs,
@@ -378,6 +388,7 @@ def new_verb_report(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         jobs=jobs,
+        ranker=model.ranker if ranker else None,
     )
     report.meta.update(
         seed=seed,
@@ -387,6 +398,7 @@ def new_verb_report(
         weights=variant_weights,
         backoff=backoff,
         backoff_penalty=backoff_penalty,
+        ranker=ranker,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
     return report

@@ -36,11 +36,7 @@ ROWS: tuple[Row, ...] = (
     Row("full-envlex", "Full model (envlex parser)", parser="envlex"),
     Row("oracle", "Oracle: demonstrated postconditions"),
     # the envlex system and one row per part flipped; labels name the default [envlex] parts
-    # (with them, envlex-style is the full model's system: run it by name)
-    *(
-        Row(key, ablation_label(key, EnvlexParts()), default=key != "envlex-style")
-        for key in ABLATIONS
-    ),
+    *(Row(key, ablation_label(key, EnvlexParts())) for key in ABLATIONS),
     Row("oracle-realized", "Oracle: demonstrated postconditions, realized from demonstrations"),
 )
 #: The envlex rows (:data:`envlex.model.envlex_parts.ABLATIONS`).

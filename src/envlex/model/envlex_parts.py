@@ -21,6 +21,7 @@ class EnvlexParts:
     learned_style: bool = True
     backoff: bool = False
     realign: bool = False
+    sparse_ranker: bool = True
     # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
     backoff_penalty: float = 0.0
 
@@ -52,6 +53,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-backoff": "backoff",
     "envlex-realize": "realize",
     "envlex-realign": "realign",
+    "envlex-ranker": "sparse_ranker",
 }
 
 
@@ -73,6 +75,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "backoff": "verb back-off",
         "realize": "realization from demonstrations",
         "realign": "re-aligned training clauses",
+        "sparse_ranker": "the sparse ranker (16 features only)",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

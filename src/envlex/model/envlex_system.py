@@ -12,7 +12,10 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
 * ``backoff`` — a verb without lexicon entries gets the entries of its nearest known verbs
   (:class:`envlex.semantics.backoff.VerbBackoff`, WordNet relations) beside the search;
 * ``realign`` — the model is trained on re-aligned clause segments
-  (:mod:`envlex.world.realign`), which is the ``[model] realign`` training switch.
+  (:mod:`envlex.world.realign`), which is the ``[model] realign`` training switch;
+* ``sparse_ranker`` — the candidates are ordered by the sparse ranker
+  (:mod:`envlex.model.ranker`: the 16 features plus indicators of verb × literal, head ×
+  category, ..., fit on the candidates of every training text) instead of the 16 CRF weights.
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -36,6 +39,7 @@ from envlex.model.envlex_parts import (
     parts_for,
     training_config,
 )
+from envlex.model.ranker import Reranker
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model
 from envlex.planning.planners import PlanResult, PlanStatus
@@ -145,6 +149,10 @@ def make_envlex_system(
     system = make_model_system(
         "full", model, planner, simulator, grounder, config, planning=planning, **extra
     )
+    if chosen.sparse_ranker:
+        if model.ranker is None:
+            raise InputError("the model has no sparse ranker (retrain it)")
+        system.comp.rerank = Reranker(model.ranker)
     if chosen.backoff:
         system.comp.extra_entries = BackoffEntries(
             VerbBackoff(system.lexicon), chosen.backoff_penalty

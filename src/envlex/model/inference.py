@@ -90,6 +90,9 @@ FormExecute = Callable[[Environment, LogicalForm], Solution]
 #: Extra lexical entries for a clause whose verb has none (verb back-off), each with an offset
 #: added to the score of the forms instantiated from it (e.g. a penalty for a weak relation).
 ExtraEntries = Callable[[Clause], Sequence[tuple[LexicalEntry, float]]]
+#: Re-scores a clause's ranked candidates ``(clause, previous clause, e_i, ranked)`` and
+#: returns them re-ranked (the envlex system's sparse ranker, :mod:`envlex.model.ranker`).
+Rerank = Callable[[Clause, Clause | None, Environment, list[Scored]], list[Scored]]
 
 
 @dataclass
@@ -101,7 +104,9 @@ class Components:
     ``planning`` configuration (it stays ``None`` without a planner, as when training).
     ``execute``, when given, carries out a chosen form instead (realization from
     demonstrations); ``extra_entries``, when given, offers entries for a verb the lexicon
-    lacks (verb back-off), instantiated like the verb's own with the source ``"backoff"``.
+    lacks (verb back-off), instantiated like the verb's own with the source ``"backoff"``;
+    ``rerank``, when given, orders the candidates instead of the 16 weights (which still
+    choose the mappings and steer the search).
     """
 
     grounder: Grounder
@@ -115,6 +120,7 @@ class Components:
     planning: PlanningConfig = PlanningConfig(shaping=(), prune=False)
     execute: FormExecute | None = None
     extra_entries: ExtraEntries | None = None
+    rerank: Rerank | None = None
 
     def __post_init__(self) -> None:
         if self.instantiate is None:
@@ -234,6 +240,8 @@ def candidates(
     ranked = sorted(
         best.values(), key=lambda c: (-c.score, format_postcondition(c.form.postcondition))
     )
+    if comp.rerank is not None:
+        ranked = comp.rerank(clause, prev_clause, env, ranked)
     return ranked, explored, approximated
 
 

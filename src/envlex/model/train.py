@@ -3,7 +3,8 @@
 The training ids are split by :func:`~envlex.world.veil.tuning_split` into a 90% *fit* part
 and a 10% *tuning* part (same seed everywhere). From the fit part: the lexicon (Section 6),
 the feature statistics and the grounder. From the tuning part: the CRF weights (Section 8),
-from the instances :mod:`envlex.model.tuning` builds.
+from the instances :mod:`envlex.model.tuning` builds. Then, for the envlex system, the sparse
+ranker from the candidates of every training text (:mod:`envlex.model.ranker_train`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from envlex.language.grounding import Grounder
 from envlex.model import crf
 from envlex.model.features import FEATURE_NAMES, N_FEATURES, FeatureStats, env_mask
 from envlex.model.inference import Components, InferenceConfig
+from envlex.model.ranker import SparseRanker
 from envlex.model.tuning import (
     PRIOR_WEIGHTS,
     SOFT_POWER,
@@ -66,7 +68,7 @@ STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 3
+MODEL_VERSION = 4
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,11 @@ class TrainConfig:
     # candidates from the lexicon and statistics of the other folds' texts (as a test text
     # gets them from texts other than itself); 0 or 1: the tuning split only
     crossfit: int = 0
+    # the envlex system's sparse ranker (envlex.model.ranker): trained or not, the folds of
+    # its cross-fitted candidate lists and its L2 penalty
+    ranker: bool = True
+    ranker_folds: int = 3
+    ranker_l2: float = 1e-3
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -105,8 +112,8 @@ class TrainConfig:
 class Model:
     """A trained model: lexicon, feature statistics and the CRF weights (with and without the
     environment features); ``demos`` (each entry's demonstrated actions, by entry origin) and
-    ``style`` (the plan style counted in the fit texts' demonstrations) serve the envlex
-    system's realization and learned plan style."""
+    ``style`` (the plan style counted in the fit texts' demonstrations) and ``ranker`` (the
+    sparse ranker) serve the envlex system's realization, learned plan style and ranking."""
 
     lexicon: CountedLexicon
     stats: FeatureStats
@@ -115,6 +122,7 @@ class Model:
     meta: dict[str, Any] = field(default_factory=dict)
     demos: DemonstrationIndex | None = None
     style: Style | None = None
+    ranker: SparseRanker | None = None
 
     @property
     def train_verbs(self) -> frozenset[str]:
@@ -131,6 +139,7 @@ class Model:
             "meta": self.meta,
             "demos": self.demos.to_json() if self.demos is not None else None,
             "style": self.style.to_json() if self.style is not None else None,
+            "ranker": self.ranker.to_json() if self.ranker is not None else None,
         }
 
     @classmethod
@@ -152,6 +161,7 @@ class Model:
             dict(data.get("meta", {})),
             DemonstrationIndex.from_json(data["demos"]) if data.get("demos") else None,
             Style.from_json(data["style"]) if data.get("style") else None,
+            SparseRanker.from_json(data["ranker"]) if data.get("ranker") else None,
         )
 
 
@@ -255,7 +265,16 @@ def train_model(
 
     demos = demonstration_index(instances)
     style = learn_style(clause_segments(list(fit_examples)))
-    return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style)
+    ranker = None
+    if tcfg.ranker:
+        from envlex.model.ranker_train import train_ranker
+
+        ranker = train_ranker(
+            fit_examples, tune_examples, lexicon, stats, full.weights, comp, icfg,
+            folds=tcfg.ranker_folds, l2=tcfg.ranker_l2, jobs=train_jobs(), progress=progress,
+        )  # fmt: skip
+        meta["ranker"] = dict(ranker.meta)
+    return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style, ranker)
 
 
 def crossfit_instances(

@@ -29,6 +29,7 @@ def new_verbs(
     backoff: bool = False,
     backoff_penalty: float | None = None,
     jobs: int = 1,
+    ranker: bool = False,
 ) -> NewVerbReport:
     """The new-verb report of the dev model (trained or read from the model cache);
     ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``."""
@@ -47,6 +48,7 @@ def new_verbs(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         jobs=jobs,
+        ranker=ranker,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     return report

@@ -262,5 +262,6 @@ def predict_dev(
         lexicon_entries=len(model.lexicon),
         tuning_clauses=tuning.get("clauses", 0),
         tuning_gold_in_candidates=tuning.get("gold_in_candidates", 0),
+        ranker=model.meta.get("ranker", {}),
     )
     return {"summary": summary, "texts": per_text, "clauses": rows}

@@ -1,0 +1,303 @@
+"""A ranker beyond the 16 features (the envlex system's ``sparse_ranker``).
+
+The paper's CRF weighs 16 real-valued features, tuned on the 92 or so clauses of the 10 %
+tuning split. This ranker re-scores the same candidates with those 16 features *and* sparse
+indicators of what the candidate does, conditioned on the words of the clause:
+
+* ``va`` verb × abstract literal of the entry's body (``fill|+State(x,Water)``);
+* ``vc`` verb × literal over the objects' categories (``fill|+In(Water,Kettle)``);
+* ``vp`` verb × predicate × how many literals of it (``fill|+State|1``);
+* ``vn`` verb × number of literals; ``vs`` verb × source (lexicon, search, back-off);
+* ``near`` verb × "only walks up to things" (every literal a ``Near``);
+* ``env`` verb × abstract literal × whether it already holds in e_i (a no-op literal);
+* ``hc`` description head × category of a mapped object (``cup|Mug``);
+* ``pv`` previous verb × verb × abstract literal.
+
+The weights are fit (:func:`fit`) to put first the candidates closest to the demonstration
+(Jaccard), over the candidate lists of every training text: the fit texts cross-fitted (each
+fold's candidates come from a lexicon and statistics of the other folds, as a test text's come
+from texts other than itself) and the tuning texts (:mod:`envlex.model.ranker_train`). The
+objective is the log-likelihood of the closest candidates under a softmax over each list,
+with an L2 penalty, maximised by L-BFGS from 0 (deterministic).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from envlex.language.lexical import verb_key
+from envlex.model.features import N_FEATURES
+from envlex.model.inference import Scored
+from envlex.semantics.logical_form import LogicalForm, format_postcondition, is_var, substitute
+from envlex.world.environment import Atom, Environment, Literal, category_of
+from envlex.world.instruction import Clause
+
+#: The indicator families (the prefixes of the indicator names).
+FAMILIES: tuple[str, ...] = ("va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv")
+
+
+@dataclass(frozen=True)
+class RankContext:
+    """What the indicators read besides the candidate: the clause's words and e_i."""
+
+    verb: str
+    prev_verb: str
+    heads: tuple[str, ...]
+    atoms: frozenset[Atom]
+
+
+def rank_context(clause: Clause, prev_clause: Clause | None, atoms: frozenset[Atom]) -> RankContext:
+    """The :class:`RankContext` of a clause in an environment whose true atoms are ``atoms``."""
+    return RankContext(
+        verb_key(clause.verb),
+        verb_key(prev_clause.verb) if prev_clause is not None else "",
+        tuple(d.head.lower() for d in clause.descriptions),
+        atoms,
+    )
+
+
+def _abstract(lit: Literal) -> str:
+    args = lit.atom.args
+    if lit.atom.pred == "state":  # the state name stays
+        shown = ("x" if is_var(args[0]) else args[0], *args[1:])
+    else:
+        shown = tuple("x" if is_var(a) else a for a in args)
+    return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def _categorical(lit: Literal) -> str:
+    args = lit.atom.args
+    if lit.atom.pred == "state":
+        shown = (category_of(args[0]), *args[1:])
+    else:
+        shown = tuple(category_of(a) for a in args)
+    return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
+    """The indicator names of one candidate (a name may repeat: it then counts twice)."""
+    v = ctx.verb
+    body, post = form.entry.body, form.postcondition
+    out = [f"vn|{v}|{min(len(post), 5)}", f"vs|{v}|{source}"]
+    mapping = dict(form.mapping)
+    preds: Counter[str] = Counter()
+    for lit in body:
+        a = _abstract(lit)
+        out.append(f"va|{v}|{a}")
+        out.append(f"pv|{ctx.prev_verb}|{v}|{a}")
+        preds[f"{'+' if lit.positive else '-'}{lit.atom.pred}"] += 1
+        (ground,) = substitute((lit,), mapping)
+        holds = (ground.atom in ctx.atoms) == ground.positive  # already true: a no-op literal
+        out.append(f"env|{v}|{a}|{int(holds)}")
+    out.extend(f"vp|{v}|{p}|{min(n, 3)}" for p, n in preds.items())
+    out.extend(f"vc|{v}|{_categorical(lit)}" for lit in post)
+    if post and all(lit.atom.pred == "Near" for lit in post):
+        out.append(f"near|{v}")
+    for o in form.objects:
+        cat = category_of(o)
+        out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
+    return out
+
+
+@dataclass(frozen=True)
+class RankItem:
+    """One candidate of a training list: its 16 features, indicators and closeness to the
+    demonstration (Jaccard of its postcondition with the demonstrated one)."""
+
+    feats: np.ndarray
+    names: tuple[str, ...]
+    quality: float
+
+
+@dataclass(frozen=True)
+class SparseRanker:
+    """Weights of the 16 features (``dense``) and of the indicators ``names`` (``sparse``)."""
+
+    dense: np.ndarray
+    names: tuple[str, ...]
+    sparse: np.ndarray
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    @cached_property
+    def index(self) -> dict[str, int]:
+        return {n: i for i, n in enumerate(self.names)}
+
+    @cached_property
+    def verbs(self) -> frozenset[str]:
+        """The verbs some verb × literal indicator with a weight names (the verbs it knows)."""
+        return frozenset(
+            n.split("|")[1]
+            for n, w in zip(self.names, self.sparse, strict=True)
+            if n.startswith("va|") and w != 0.0
+        )
+
+    def score(self, ctx: RankContext, form: LogicalForm, source: str, feats: np.ndarray) -> float:
+        """φ·θ_dense + Σ θ_sparse over the candidate's indicators (unknown ones weigh 0)."""
+        idx = self.index
+        total = float(feats @ self.dense)
+        for name in indicators(ctx, form, source):
+            k = idx.get(name)
+            if k is not None:
+                total += float(self.sparse[k])
+        return total
+
+    def without_verb(self, verb: str) -> SparseRanker:
+        """The ranker with every indicator that names ``verb`` as a verb set to 0 (for a
+        protocol that hides the verb)."""
+        keep = np.array([not _names_verb(n, verb) for n in self.names], dtype=float)
+        return replace(self, sparse=self.sparse * keep)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "dense": [float(x) for x in self.dense],
+            "names": list(self.names),
+            "sparse": [float(x) for x in self.sparse],
+            "meta": dict(self.meta),
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> SparseRanker:
+        """Inverse of :meth:`to_json`; ``ValueError`` for lengths that do not match."""
+        dense = np.asarray(data["dense"], dtype=float)
+        names = tuple(str(n) for n in data["names"])
+        sparse = np.asarray(data["sparse"], dtype=float)
+        if dense.shape != (N_FEATURES,) or sparse.shape != (len(names),):
+            raise ValueError("ranker weights do not match its features")
+        if not (np.all(np.isfinite(dense)) and np.all(np.isfinite(sparse))):
+            raise ValueError("ranker weights must be finite")
+        return cls(dense, names, sparse, dict(data.get("meta", {})))
+
+
+def _names_verb(name: str, verb: str) -> bool:
+    parts = name.split("|")
+    if parts[0] == "hc":
+        return False
+    if parts[0] == "pv":
+        return verb in (parts[1], parts[2])
+    return len(parts) > 1 and parts[1] == verb
+
+
+# --------------------------------------------------------------------------- fitting
+
+
+def _design(
+    lists: Sequence[Sequence[RankItem]], vocab: Mapping[str, int]
+) -> tuple[Any, np.ndarray, np.ndarray]:
+    """(candidates × (16 + |vocab|)) sparse matrix, qualities and list offsets."""
+    import scipy.sparse as sp
+
+    data: list[float] = []
+    cols: list[int] = []
+    ptr = [0]
+    dense: list[np.ndarray] = []
+    quality: list[float] = []
+    offsets = [0]
+    for items in lists:
+        for it in items:
+            for name, n in Counter(it.names).items():
+                k = vocab.get(name)
+                if k is not None:
+                    cols.append(k)
+                    data.append(float(n))
+            ptr.append(len(cols))
+            dense.append(it.feats)
+            quality.append(it.quality)
+        offsets.append(len(quality))
+    n = len(quality)
+    sparse = sp.csr_matrix((data, cols, ptr), shape=(n, len(vocab)))
+    d = sp.csr_matrix(np.vstack(dense)) if dense else sp.csr_matrix((0, N_FEATURES))
+    return sp.hstack([d, sparse]).tocsr(), np.asarray(quality), np.asarray(offsets)
+
+
+def vocabulary(lists: Iterable[Sequence[RankItem]]) -> dict[str, int]:
+    """Every indicator of the lists, numbered in sorted order (deterministic)."""
+    names = sorted({n for items in lists for it in items for n in it.names})
+    return {n: i for i, n in enumerate(names)}
+
+
+def fit(lists: Sequence[Sequence[RankItem]], l2: float, max_iter: int = 400) -> SparseRanker:
+    """Weights maximizing the mean log-probability of each list's closest candidates
+    (uniform over ties; lists whose best Jaccard is 0 are left out) minus ``l2``·|θ|²."""
+    import scipy.optimize
+
+    useful = [items for items in lists if items and max(it.quality for it in items) > 0.0]
+    vocab = vocabulary(useful)
+    x, quality, offsets = _design(useful, vocab)
+    sizes = np.diff(offsets)
+    starts = offsets[:-1]
+    best = np.maximum.reduceat(quality, starts) if len(useful) else quality
+    target = (quality == np.repeat(best, sizes)).astype(float)
+    target /= np.repeat(np.add.reduceat(target, starts), sizes) if len(useful) else 1.0
+    n_lists = max(1, len(useful))
+
+    def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
+        s = x @ w
+        top = np.maximum.reduceat(s, starts)
+        e = np.exp(s - np.repeat(top, sizes))
+        z = np.add.reduceat(e, starts)
+        p = e / np.repeat(z, sizes)
+        ll = float(target @ s) - float(np.sum(top + np.log(z)))
+        grad = x.T @ (target - p)
+        return -ll / n_lists + l2 * float(w @ w), -grad / n_lists + 2 * l2 * w
+
+    w0 = np.zeros(x.shape[1])
+    if not useful:
+        return SparseRanker(w0[:N_FEATURES], (), np.zeros(0), {"lists": 0})
+    res = scipy.optimize.minimize(
+        objective, w0, jac=True, method="L-BFGS-B", options={"maxiter": max_iter}
+    )
+    w = np.asarray(res.x, dtype=float)
+    names = tuple(sorted(vocab, key=vocab.__getitem__))
+    meta = {"lists": len(useful), "candidates": int(len(quality)), "l2": l2}
+    return SparseRanker(w[:N_FEATURES], names, w[N_FEATURES:], meta)
+
+
+def top1_quality(lists: Sequence[Sequence[RankItem]], score: Callable[[RankItem], float]) -> float:
+    """Mean quality of the best-scored candidate of each list (``score(item) -> float``)."""
+    vals = [max(items, key=score).quality for items in lists if items]
+    return float(np.mean(vals)) if vals else 0.0
+
+
+def item_score(ranker: SparseRanker) -> Callable[[RankItem], float]:
+    """``score(item)`` of a training item under ``ranker`` (for :func:`top1_quality`)."""
+    idx = ranker.index
+
+    def score(it: RankItem) -> float:
+        extra = sum(float(ranker.sparse[idx[n]]) for n in it.names if n in idx)
+        return float(it.feats @ ranker.dense) + extra
+
+    return score
+
+
+def sort_key(score: float, form: LogicalForm) -> tuple[float, str]:
+    """The order of ranked candidates: best score first, ties by postcondition text."""
+    return (-score, format_postcondition(form.postcondition))
+
+
+@dataclass(frozen=True)
+class Reranker:
+    """``Components.rerank``: the candidates of a clause ordered by a :class:`SparseRanker`
+    (each keeps its 16 features; its score becomes the ranker's).
+
+    A verb the ranker knows nothing about (no indicator of it) keeps the CRF's order: its
+    candidates are the search's, which the ranker was hardly fit on, and on the new-verb
+    protocol ranking them with its verb-free weights alone reached less END than the CRF."""
+
+    ranker: SparseRanker
+
+    def __call__(
+        self, clause: Clause, prev_clause: Clause | None, env: Environment, ranked: list[Scored]
+    ) -> list[Scored]:
+        ctx = rank_context(clause, prev_clause, env.atoms)
+        if ctx.verb not in self.ranker.verbs:
+            return ranked
+        rescored = [
+            replace(c, score=self.ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked
+        ]
+        return sorted(rescored, key=lambda c: sort_key(c.score, c.form))

@@ -1,0 +1,110 @@
+"""The envlex system's sparse ranker: indicators, fitting, hiding a verb, re-ranking, files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_inference import kitchen, lf
+
+from envlex.model.features import N_FEATURES
+from envlex.model.inference import Scored
+from envlex.model.ranker import (
+    RankItem,
+    Reranker,
+    SparseRanker,
+    fit,
+    indicators,
+    item_score,
+    rank_context,
+    top1_quality,
+)
+from envlex.world.instruction import Clause, Description
+
+
+def _clause(verb: str, *heads: str) -> Clause:
+    return Clause(verb, tuple(Description(h, h) for h in heads))
+
+
+def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
+    env = kitchen()  # the cup stands on the sink
+    ctx = rank_context(_clause("put", "cup"), _clause("take", "cup"), env.atoms)
+    names = indicators(ctx, lf("(On Cup_1 Sink_1) & (Near Robot Cup_1)"), "lexicon")
+    assert "va|put|+On(x,x)" in names and "va|put|+Near(Robot,x)" in names
+    assert "vc|put|+On(Cup,Sink)" in names
+    assert "env|put|+On(x,x)|1" in names  # already true in e_i: a no-op literal
+    assert "env|put|+Near(Robot,x)|0" in names
+    assert "pv|take|put|+On(x,x)" in names and "hc|cup|Cup" in names
+    assert "vs|put|lexicon" in names and "vn|put|2" in names
+    assert not any(n.startswith("near|") for n in names)
+    walk = indicators(ctx, lf("(Near Robot Cup_1)"), "search")
+    assert "near|put" in walk
+
+
+def _item(quality: float, *names: str, feat: float = 0.0) -> RankItem:
+    feats = np.zeros(N_FEATURES)
+    feats[0] = feat
+    return RankItem(feats, names, quality)
+
+
+def _lists() -> list[list[RankItem]]:
+    # the demonstration is always the candidate that puts something in; its rivals walk
+    return [
+        [_item(0.0, "near|put"), _item(1.0, "va|put|+In(x,x)"), _item(0.2, "va|put|+Near(x)")]
+        for _ in range(5)
+    ] + [[_item(0.0, "va|take|+Near(x)"), _item(0.5, "va|take|+Grasping(Robot,x)")]]
+
+
+def test_fit_puts_the_closest_candidate_first_and_is_deterministic() -> None:
+    lists = _lists()
+    ranker = fit(lists, l2=1e-3)
+    assert top1_quality(lists, item_score(ranker)) == pytest.approx((5 * 1.0 + 0.5) / 6)
+    zero = SparseRanker(np.zeros(N_FEATURES), (), np.zeros(0))
+    assert top1_quality(lists, item_score(zero)) < 0.5  # ties keep the first (a walk)
+    again = fit(lists, l2=1e-3)
+    assert again.names == ranker.names and np.array_equal(again.sparse, ranker.sparse)
+    assert ranker.sparse[ranker.index["va|put|+In(x,x)"]] > 0 > ranker.sparse[
+        ranker.index["near|put"]
+    ]
+
+
+def test_lists_without_a_close_candidate_are_left_out() -> None:
+    ranker = fit([[_item(0.0, "a"), _item(0.0, "b")]], l2=1e-3)
+    assert ranker.meta["lists"] == 0 and ranker.names == ()
+
+
+def test_without_verb_zeroes_exactly_the_indicators_naming_it() -> None:
+    ranker = fit(_lists(), l2=1e-3)
+    assert ranker.verbs == {"put", "take"}
+    hidden = ranker.without_verb("put")
+    assert hidden.verbs == {"take"}
+    for name, before, after in zip(ranker.names, ranker.sparse, hidden.sparse, strict=True):
+        names_put = name.split("|")[1] == "put"
+        assert after == (0.0 if names_put else before)
+    pv = SparseRanker(np.zeros(N_FEATURES), ("pv|put|take|a", "hc|put|Cup"), np.ones(2))
+    assert list(pv.without_verb("take").sparse) == [0.0, 1.0]  # a head is not a verb
+
+
+def test_json_round_trip_and_bad_lengths() -> None:
+    ranker = fit(_lists(), l2=1e-3)
+    back = SparseRanker.from_json(ranker.to_json())
+    assert back.names == ranker.names and np.array_equal(back.sparse, ranker.sparse)
+    data = ranker.to_json()
+    data["sparse"] = data["sparse"][:-1]
+    with pytest.raises(ValueError, match="match"):
+        SparseRanker.from_json(data)
+    data = ranker.to_json()
+    data["dense"][0] = float("nan")
+    with pytest.raises(ValueError, match="finite"):
+        SparseRanker.from_json(data)
+
+
+def test_reranker_reorders_a_known_verb_and_leaves_an_unknown_one() -> None:
+    env = kitchen()
+    walk, place = lf("(Near Robot Cup_1)"), lf("(On Cup_1 Table_1)")
+    feats = np.zeros(N_FEATURES)
+    ranked = [Scored(walk, "search", 2.0, feats), Scored(place, "search", 1.0, feats)]
+    ranker = SparseRanker(np.zeros(N_FEATURES), ("va|put|+On(x,x)",), np.array([3.0]))
+    out = Reranker(ranker)(_clause("put", "cup"), None, env, ranked)
+    assert [c.form for c in out] == [place, walk] and out[0].score == pytest.approx(3.0)
+    same = Reranker(ranker)(_clause("nuke", "cup"), None, env, ranked)
+    assert same == ranked  # a verb without indicators keeps the CRF's order
