@@ -269,6 +269,22 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
     again = Model.from_json(model.to_json())
     np.testing.assert_array_equal(again.weights, model.weights)
     assert len(again.lexicon) == len(model.lexicon)
+    # the sparse ranker: fit on cross-fitted lists, carried by the model file
+    assert model.ranker is not None and model.ranker.meta["lists"] > 0
+    assert again.ranker is not None and again.ranker.names == model.ranker.names
+    np.testing.assert_array_equal(again.ranker.sparse, model.ranker.sparse)
+    from envlex.model.ranker_train import rank_lists
+
+    groups = [(tune, model.lexicon, model.stats), (fit[:3], model.lexicon, model.stats)]
+    cfg_r = InferenceConfig(search_rounds=1, search_max_candidates=200)
+    one = rank_lists(groups, model.weights, comp, cfg_r)
+    two = rank_lists(groups, model.weights, comp, cfg_r, jobs=2)
+    assert [len(g) for g in one] == [len(g) for g in two] and len(one[0]) > 0
+    assert all(  # two processes give what one gives, group by group
+        [(it.names, it.quality) for it in a] == [(it.names, it.quality) for it in b]
+        for ga, gb in zip(one, two, strict=True)
+        for a, b in zip(ga, gb, strict=True)
+    )
     # deterministic: the same instances twice
     cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
     a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)

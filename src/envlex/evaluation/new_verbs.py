@@ -366,6 +366,8 @@ def new_verb_report(
     fit, dev, _ = split_of(corpus.train_ids, seed)
     if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
         raise InputError("the development split overlaps the test ids")
+    if not ranker:  # the paper's model needs no sparse ranker: not trained for it (faster)
+        config = {**config, "model": {**(config.get("model") or {}), "ranker": False}}
     model, grounder, dev = load_or_train_dev(corpus, config, comp_factory, cache_dir, progress)
     comp = comp_factory(grounder)
     cfg = InferenceConfig.from_config(config.get("model"))

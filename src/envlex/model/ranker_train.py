@@ -38,13 +38,20 @@ from envlex.world.veil import Example
 _LISTS: dict[str, Any] = {}
 
 
-def _text_lists(ex: Example) -> list[list[RankItem]]:
+#: One group of texts with the lexicon and statistics its candidates come from.
+Group = tuple[Sequence[Example], Lexicon, FeatureStats]
+
+
+def _text_lists(task: tuple[int, int]) -> list[list[RankItem]]:
+    """The lists of text ``k`` of group ``g`` (``task = (g, k)``)."""
     from envlex.model.tuning import gold_form
     from envlex.semantics.lexicon import training_instances
     from envlex.world.outcome import jaccard
 
-    lexicon, stats, weights = _LISTS["lexicon"], _LISTS["stats"], _LISTS["weights"]
-    comp, cfg = _LISTS["comp"], _LISTS["cfg"]
+    g, k = task
+    examples, lexicon, stats = _LISTS["groups"][g]
+    ex = examples[k]
+    weights, comp, cfg = _LISTS["weights"], _LISTS["comp"], _LISTS["cfg"]
     seq = [t for t in training_instances([ex]) if t.postcondition]
     out = []
     for i, t in enumerate(seq):
@@ -77,31 +84,34 @@ def _text_lists(ex: Example) -> list[list[RankItem]]:
 
 
 def rank_lists(
-    examples: Sequence[Example],
-    lexicon: Lexicon,
-    stats: FeatureStats,
+    groups: Sequence[Group],
     weights: np.ndarray,
     comp: Components,
     cfg: InferenceConfig,
     jobs: int = 1,
     progress: bool = False,
-) -> list[list[RankItem]]:
-    """The lists of ``examples`` (texts in order; the same with any ``jobs``)."""
-    _LISTS.update(lexicon=lexicon, stats=stats, weights=weights, comp=comp, cfg=cfg)
+) -> list[list[list[RankItem]]]:
+    """The lists of each group's texts (in order; the same with any ``jobs``). All groups
+    share one pool of processes, so none waits for another's slowest text."""
+    tasks = [(g, k) for g, (examples, _, _) in enumerate(groups) for k in range(len(examples))]
+    _LISTS.update(groups=groups, weights=weights, comp=comp, cfg=cfg)
     try:
-        if jobs > 1 and len(examples) > 1:
+        if jobs > 1 and len(tasks) > 1:
             import multiprocessing as mp
 
             from envlex.workers import pool_worker_init
 
             ctx = mp.get_context("fork")
-            with ctx.Pool(min(jobs, len(examples)), initializer=pool_worker_init) as pool:
-                parts = list(_bar(pool.imap(_text_lists, examples), len(examples), progress))
+            with ctx.Pool(min(jobs, len(tasks)), initializer=pool_worker_init) as pool:
+                parts = list(_bar(pool.imap(_text_lists, tasks), len(tasks), progress))
         else:
-            parts = [_text_lists(ex) for ex in _bar(examples, len(examples), progress)]
+            parts = [_text_lists(t) for t in _bar(tasks, len(tasks), progress)]
     finally:
         _LISTS.clear()
-    return [items for part in parts for items in part]
+    out: list[list[list[RankItem]]] = [[] for _ in groups]
+    for (g, _), part in zip(tasks, parts, strict=True):
+        out[g].extend(part)
+    return out
 
 
 def _bar(items: Iterable[Any], total: int, enabled: bool) -> Iterable[Any]:
@@ -128,36 +138,33 @@ def train_ranker(
 ) -> SparseRanker:
     """The ranker fit on the lists of every training text (see the module docstring).
 
-    Its ``meta`` also says how it ranks lists it was not fit on: each group (a fold of the fit
-    texts, and the tuning texts) held out in turn, the ranker fit on the others, the mean
-    Jaccard of its first candidate against that of the 16 CRF weights on the same lists.
+    Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
+    texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
+    against that of the 16 CRF weights on the same lists.
     """
     from envlex.semantics.lexicon import induce_lexicon, training_instances
 
     ordered = sorted(fit_examples, key=lambda ex: ex.id)
-    groups: list[list[list[RankItem]]] = []
+    sources: list[Group] = []
     for j in range(max(1, folds)):
         held = [ex for n, ex in enumerate(ordered) if n % folds == j]
         rest = [ex for n, ex in enumerate(ordered) if n % folds != j] if folds > 1 else ordered
         fold_lex = induce_lexicon(training_instances(rest))
-        fold_stats = FeatureStats.from_examples(rest)
-        groups.append(rank_lists(held, fold_lex, fold_stats, weights, comp, cfg, jobs, progress))
-    groups.append(rank_lists(tune_examples, lexicon, stats, weights, comp, cfg, jobs, progress))
+        sources.append((held, fold_lex, FeatureStats.from_examples(rest)))
+    sources.append((list(tune_examples), lexicon, stats))
+    groups = rank_lists(sources, weights, comp, cfg, jobs, progress)
     lists = [items for g in groups for items in g]
     ranker = fit(lists, l2)
-    held_ranker, held_crf, n = 0.0, 0.0, 0
-    for k, g in enumerate(groups):
-        if not g:
-            continue
-        others = [items for j, h in enumerate(groups) if j != k for items in h]
-        r = fit(others, l2)
-        held_ranker += top1_quality(g, item_score(r)) * len(g)
-        held_crf += top1_quality(g, lambda it: float(it.feats @ weights)) * len(g)
-        n += len(g)
-    meta = dict(ranker.meta)
-    meta.update(
-        folds=folds,
-        held_out_top1_jaccard=round(held_ranker / n, 4) if n else 0.0,
-        held_out_top1_jaccard_crf=round(held_crf / n, 4) if n else 0.0,
-    )
+    meta = dict(ranker.meta, folds=folds)
+    if folds > 1 and groups[0]:
+        # lists it was not fit on: the first fold of the fit texts, against the CRF's weights
+        # (which were tuned on the tuning texts, not on these)
+        held_fit = fit([items for g in groups[1:] for items in g], l2)
+        meta.update(
+            held_out_lists=len(groups[0]),
+            held_out_top1_jaccard=round(top1_quality(groups[0], item_score(held_fit)), 4),
+            held_out_top1_jaccard_crf=round(
+                top1_quality(groups[0], lambda it: float(it.feats @ weights)), 4
+            ),
+        )
     return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta)
