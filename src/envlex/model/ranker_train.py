@@ -132,7 +132,7 @@ def train_ranker(
     cfg: InferenceConfig,
     *,
     folds: int = 3,
-    l2: float = 1e-3,
+    l2: float = 3e-3,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:

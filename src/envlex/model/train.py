@@ -99,7 +99,7 @@ class TrainConfig:
     # its cross-fitted candidate lists and its L2 penalty
     ranker: bool = True
     ranker_folds: int = 3
-    ranker_l2: float = 1e-3
+    ranker_l2: float = 3e-3  # chosen on the dev split (docs/model.md, "The sparse ranker")
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
