@@ -9,6 +9,7 @@ from test_inference import kitchen, lf
 from envlex.model.features import N_FEATURES
 from envlex.model.inference import Scored
 from envlex.model.ranker import (
+    FAMILIES,
     RankItem,
     Reranker,
     SparseRanker,
@@ -38,6 +39,7 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     assert not any(n.startswith("near|") for n in names)
     walk = indicators(ctx, lf("(Near Robot Cup_1)"), "search")
     assert "near|put" in walk
+    assert {n.split("|")[0] for n in names + walk} == set(FAMILIES)  # every family, no other
 
 
 def _item(quality: float, *names: str, feat: float = 0.0) -> RankItem:
