@@ -19,9 +19,10 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
-on; back-off, realization and re-alignment off (each cost IED or END there, back-off also on
-the new-verb protocol). The ranker is the paper's: the 16 features and the
-CRF trained as for the paper's rows.
+and the sparse ranker on; back-off, realization and re-alignment off (each cost IED or END
+there, back-off also on the new-verb protocol). The 16 CRF weights are the paper's full
+model's; they still choose the mappings and steer the search when the sparse ranker orders
+the candidates.
 """
 
 from __future__ import annotations
