@@ -46,6 +46,7 @@ from envlex.model.inference import Components, InferenceConfig, candidates, rece
 from envlex.model.ranker import Reranker, SparseRanker
 from envlex.semantics.lexicon import Lexicon, training_instances
 from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
+from envlex.workers import ordered_map
 from envlex.world.action import Action
 from envlex.world.environment import Environment, Literal
 from envlex.world.instruction import Clause
@@ -309,19 +310,9 @@ def run_protocol(
         cfg=cfg,
     )
     try:
-        if jobs > 1 and len(cases) > 1:
-            import multiprocessing as mp
-
-            from envlex.workers import pool_worker_init
-
-            ctx = mp.get_context("fork")
-            with ctx.Pool(min(jobs, len(cases)), initializer=pool_worker_init) as pool:
-                # imap answers in case order, so the report does not depend on jobs
-                done: Iterable[CaseResult] = pool.imap(_predict_both, range(len(cases)))
-                report.results.extend(progress(done, len(cases)) if progress else done)
-        else:
-            done = map(_predict_both, range(len(cases)))
-            report.results.extend(progress(done, len(cases)) if progress else done)
+        # answers come in case order, so the report does not depend on jobs
+        done: Iterable[CaseResult] = ordered_map(_predict_both, range(len(cases)), jobs)
+        report.results.extend(progress(done, len(cases)) if progress else done)
     finally:
         _WORK.clear()
     return report

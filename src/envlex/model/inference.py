@@ -82,6 +82,11 @@ class Scored:
     feats: np.ndarray = field(compare=False, repr=False)
 
 
+def rank_order(c: Scored) -> tuple[float, str]:
+    """The order of ranked candidates: best score first, ties by postcondition text."""
+    return (-c.score, format_postcondition(c.form.postcondition))
+
+
 #: Plans a postcondition from an environment (a :class:`~envlex.planning.solve.GoalSolver`).
 GoalSolve = Callable[[Environment, frozenset[Literal]], Solution]
 #: Carries out a chosen logical form from an environment (e.g. realized from its entry's
@@ -237,9 +242,7 @@ def candidates(
         key = lf.postcondition
         if key not in best or s.score > best[key].score:
             best[key] = s
-    ranked = sorted(
-        best.values(), key=lambda c: (-c.score, format_postcondition(c.form.postcondition))
-    )
+    ranked = sorted(best.values(), key=rank_order)
     if comp.rerank is not None:
         ranked = comp.rerank(clause, prev_clause, env, ranked)
     return ranked, explored, approximated

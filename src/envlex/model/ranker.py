@@ -33,8 +33,8 @@ import numpy as np
 
 from envlex.language.lexical import verb_key
 from envlex.model.features import N_FEATURES
-from envlex.model.inference import Scored
-from envlex.semantics.logical_form import LogicalForm, format_postcondition, is_var, substitute
+from envlex.model.inference import Scored, rank_order
+from envlex.semantics.logical_form import LogicalForm, is_var, substitute
 from envlex.world.environment import Atom, Environment, Literal, category_of
 from envlex.world.instruction import Clause
 
@@ -62,22 +62,20 @@ def rank_context(clause: Clause, prev_clause: Clause | None, atoms: frozenset[At
     )
 
 
-def _abstract(lit: Literal) -> str:
+def _shown(lit: Literal, show: Callable[[str], str]) -> str:
+    """``+Pred(a,b)`` with ``show`` applied to the objects (a state's name stays)."""
     args = lit.atom.args
-    if lit.atom.pred == "state":  # the state name stays
-        shown = ("x" if is_var(args[0]) else args[0], *args[1:])
-    else:
-        shown = tuple("x" if is_var(a) else a for a in args)
+    n = 1 if lit.atom.pred == "state" else len(args)
+    shown = [show(a) for a in args[:n]] + list(args[n:])
     return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def _abstract(lit: Literal) -> str:
+    return _shown(lit, lambda a: "x" if is_var(a) else a)
 
 
 def _categorical(lit: Literal) -> str:
-    args = lit.atom.args
-    if lit.atom.pred == "state":
-        shown = (category_of(args[0]), *args[1:])
-    else:
-        shown = tuple(category_of(a) for a in args)
-    return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+    return _shown(lit, category_of)
 
 
 def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
@@ -138,10 +136,14 @@ class SparseRanker:
         )
 
     def score(self, ctx: RankContext, form: LogicalForm, source: str, feats: np.ndarray) -> float:
-        """φ·θ_dense + Σ θ_sparse over the candidate's indicators (unknown ones weigh 0)."""
+        """The score of a candidate (:meth:`score_names` of its indicators)."""
+        return self.score_names(indicators(ctx, form, source), feats)
+
+    def score_names(self, names: Iterable[str], feats: np.ndarray) -> float:
+        """φ·θ_dense + Σ θ_sparse over the indicators ``names`` (unknown ones weigh 0)."""
         idx = self.index
         total = float(feats @ self.dense)
-        for name in indicators(ctx, form, source):
+        for name in names:
             k = idx.get(name)
             if k is not None:
                 total += float(self.sparse[k])
@@ -227,14 +229,16 @@ def fit(lists: Sequence[Sequence[RankItem]], l2: float, max_iter: int = 400) -> 
     import scipy.optimize
 
     useful = [items for items in lists if items and max(it.quality for it in items) > 0.0]
+    if not useful:
+        return SparseRanker(np.zeros(N_FEATURES), (), np.zeros(0), {"lists": 0})
     vocab = vocabulary(useful)
     x, quality, offsets = _design(useful, vocab)
     sizes = np.diff(offsets)
     starts = offsets[:-1]
-    best = np.maximum.reduceat(quality, starts) if len(useful) else quality
+    best = np.maximum.reduceat(quality, starts)
     target = (quality == np.repeat(best, sizes)).astype(float)
-    target /= np.repeat(np.add.reduceat(target, starts), sizes) if len(useful) else 1.0
-    n_lists = max(1, len(useful))
+    target /= np.repeat(np.add.reduceat(target, starts), sizes)
+    n_lists = len(useful)
 
     def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
         s = x @ w
@@ -246,11 +250,8 @@ def fit(lists: Sequence[Sequence[RankItem]], l2: float, max_iter: int = 400) -> 
         grad = x.T @ (target - p)
         return -ll / n_lists + l2 * float(w @ w), -grad / n_lists + 2 * l2 * w
 
-    w0 = np.zeros(x.shape[1])
-    if not useful:
-        return SparseRanker(w0[:N_FEATURES], (), np.zeros(0), {"lists": 0})
     res = scipy.optimize.minimize(
-        objective, w0, jac=True, method="L-BFGS-B", options={"maxiter": max_iter}
+        objective, np.zeros(x.shape[1]), jac=True, method="L-BFGS-B", options={"maxiter": max_iter}
     )
     w = np.asarray(res.x, dtype=float)
     names = tuple(sorted(vocab, key=vocab.__getitem__))
@@ -266,18 +267,7 @@ def top1_quality(lists: Sequence[Sequence[RankItem]], score: Callable[[RankItem]
 
 def item_score(ranker: SparseRanker) -> Callable[[RankItem], float]:
     """``score(item)`` of a training item under ``ranker`` (for :func:`top1_quality`)."""
-    idx = ranker.index
-
-    def score(it: RankItem) -> float:
-        extra = sum(float(ranker.sparse[idx[n]]) for n in it.names if n in idx)
-        return float(it.feats @ ranker.dense) + extra
-
-    return score
-
-
-def sort_key(score: float, form: LogicalForm) -> tuple[float, str]:
-    """The order of ranked candidates: best score first, ties by postcondition text."""
-    return (-score, format_postcondition(form.postcondition))
+    return lambda it: ranker.score_names(it.names, it.feats)
 
 
 @dataclass(frozen=True)
@@ -300,4 +290,4 @@ class Reranker:
         rescored = [
             replace(c, score=self.ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked
         ]
-        return sorted(rescored, key=lambda c: sort_key(c.score, c.form))
+        return sorted(rescored, key=rank_order)

@@ -14,8 +14,7 @@ The grounder stays the one fit on all fit texts, as for the CRF's cross-fitting.
 
 from __future__ import annotations
 
-import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -31,7 +30,9 @@ from envlex.model.ranker import (
     rank_context,
     top1_quality,
 )
+from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
+from envlex.workers import ordered_map
 from envlex.world.veil import Example
 
 #: What the workers of :func:`rank_lists` need (set before forking, inherited).
@@ -44,7 +45,6 @@ Group = tuple[Sequence[Example], Lexicon, FeatureStats]
 
 def _text_lists(task: tuple[int, int]) -> list[list[RankItem]]:
     """The lists of text ``k`` of group ``g`` (``task = (g, k)``)."""
-    from envlex.model.tuning import gold_form
     from envlex.semantics.lexicon import training_instances
     from envlex.world.outcome import jaccard
 
@@ -96,30 +96,14 @@ def rank_lists(
     tasks = [(g, k) for g, (examples, _, _) in enumerate(groups) for k in range(len(examples))]
     _LISTS.update(groups=groups, weights=weights, comp=comp, cfg=cfg)
     try:
-        if jobs > 1 and len(tasks) > 1:
-            import multiprocessing as mp
-
-            from envlex.workers import pool_worker_init
-
-            ctx = mp.get_context("fork")
-            with ctx.Pool(min(jobs, len(tasks)), initializer=pool_worker_init) as pool:
-                parts = list(_bar(pool.imap(_text_lists, tasks), len(tasks), progress))
-        else:
-            parts = [_text_lists(t) for t in _bar(tasks, len(tasks), progress)]
+        done = ordered_map(_text_lists, tasks, jobs)
+        parts = list(progress_bar(done, len(tasks), progress, "ranker candidates"))
     finally:
         _LISTS.clear()
     out: list[list[list[RankItem]]] = [[] for _ in groups]
     for (g, _), part in zip(tasks, parts, strict=True):
         out[g].extend(part)
     return out
-
-
-def _bar(items: Iterable[Any], total: int, enabled: bool) -> Iterable[Any]:
-    if not enabled or not sys.stderr.isatty():
-        return items
-    from tqdm import tqdm
-
-    return tqdm(items, total=total, desc="ranker candidates", file=sys.stderr, leave=False)
 
 
 def train_ranker(
@@ -145,10 +129,11 @@ def train_ranker(
     from envlex.semantics.lexicon import induce_lexicon, training_instances
 
     ordered = sorted(fit_examples, key=lambda ex: ex.id)
+    k = max(1, folds)
     sources: list[Group] = []
-    for j in range(max(1, folds)):
-        held = [ex for n, ex in enumerate(ordered) if n % folds == j]
-        rest = [ex for n, ex in enumerate(ordered) if n % folds != j] if folds > 1 else ordered
+    for j in range(k):
+        held = [ex for n, ex in enumerate(ordered) if n % k == j]
+        rest = [ex for n, ex in enumerate(ordered) if n % k != j] if k > 1 else ordered
         fold_lex = induce_lexicon(training_instances(rest))
         sources.append((held, fold_lex, FeatureStats.from_examples(rest)))
     sources.append((list(tune_examples), lexicon, stats))
@@ -156,7 +141,7 @@ def train_ranker(
     lists = [items for g in groups for items in g]
     ranker = fit(lists, l2)
     meta = dict(ranker.meta, folds=folds)
-    if folds > 1 and groups[0]:
+    if k > 1 and groups[0]:
         # lists it was not fit on: the first fold of the fit texts, against the CRF's weights
         # (which were tuned on the tuning texts, not on these)
         held_fit = fit([items for g in groups[1:] for items in g], l2)

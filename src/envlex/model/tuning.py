@@ -29,6 +29,7 @@ from envlex.model.inference import (
 )
 from envlex.protocols import Lexicon
 from envlex.semantics.logical_form import LogicalForm
+from envlex.workers import ordered_map
 from envlex.world.environment import Literal
 from envlex.world.veil import Example
 
@@ -107,18 +108,8 @@ def build_instances(
         lexicon=lexicon, stats=stats, comp=comp, cfg=cfg, gold=gold, hidden_stats=hidden_stats
     )
     try:
-        if jobs > 1 and len(examples) > 1:
-            import multiprocessing as mp
-
-            from envlex.workers import pool_worker_init
-
-            ctx = mp.get_context("fork")
-            with ctx.Pool(min(jobs, len(examples)), initializer=pool_worker_init) as pool:
-                parts = list(
-                    _progress_iter(pool.imap(_text_instances, examples), len(examples), progress)
-                )
-        else:
-            parts = [_text_instances(ex) for ex in _progress(examples, "tuning", progress)]
+        done = ordered_map(_text_instances, examples, jobs)
+        parts = list(progress_bar(done, len(examples), progress))
     finally:
         _BUILD.clear()
     out: list[crf.PLInstance] = []
@@ -142,12 +133,15 @@ def train_jobs() -> int:
 _BUILD: dict[str, Any] = {}
 
 
-def _progress_iter(items: Iterator[Any], total: int, enabled: bool) -> Iterable[Any]:
+def progress_bar(
+    items: Iterator[Any], total: int, enabled: bool, desc: str = "tuning candidates"
+) -> Iterable[Any]:
+    """``items`` with a progress bar on a terminal's standard error when ``enabled``."""
     if not enabled or not sys.stderr.isatty():
         return items
     from tqdm import tqdm
 
-    return tqdm(items, total=total, desc="tuning candidates", file=sys.stderr, leave=False)
+    return tqdm(items, total=total, desc=desc, file=sys.stderr, leave=False)
 
 
 def _text_instances(ex: Example) -> tuple[list[crf.PLInstance], dict[str, float]]:
@@ -309,10 +303,3 @@ def _gctx(comp: Components, recent: tuple[str, ...]) -> GroundingContext:
     make = comp.grounding_context or GroundingContext
     return make(recent=recent)
 
-
-def _progress(items: Sequence[Any], desc: str, enabled: bool) -> Any:
-    if not enabled or not sys.stderr.isatty():
-        return items
-    from tqdm import tqdm
-
-    return tqdm(items, desc=desc, file=sys.stderr, leave=False)
