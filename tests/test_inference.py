@@ -273,18 +273,34 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
     assert model.ranker is not None and model.ranker.meta["lists"] > 0
     assert again.ranker is not None and again.ranker.names == model.ranker.names
     np.testing.assert_array_equal(again.ranker.sparse, model.ranker.sparse)
+    # its unseen-verb ranker, fit on lists with each verb hidden, carried by the file too
+    assert model.ranker.unseen is not None and model.ranker.meta["unseen_lists"] > 0
+    assert again.ranker.unseen is not None
+    assert again.ranker.unseen.names == model.ranker.unseen.names
+    assert all(n.split("|")[1] == "*" for n in model.ranker.unseen.names
+               if n.startswith(("va|", "vc|", "near|", "vs|")))  # fmt: skip
     from envlex.model.ranker_train import rank_lists
 
-    groups = [(tune, model.lexicon, model.stats), (fit[:3], model.lexicon, model.stats)]
+    groups = [
+        (tune, model.lexicon, model.stats, None),
+        (fit[:3], model.lexicon, model.stats, None),
+        (tune, model.lexicon, model.stats, fit),  # as if each clause's verb were new
+    ]
     cfg_r = InferenceConfig(search_rounds=1, search_max_candidates=200)
     one = rank_lists(groups, model.weights, comp, cfg_r)
     two = rank_lists(groups, model.weights, comp, cfg_r, jobs=2)
     assert [len(g) for g in one] == [len(g) for g in two] and len(one[0]) > 0
     assert all(  # two processes give what one gives, group by group
-        [(it.names, it.quality) for it in a] == [(it.names, it.quality) for it in b]
+        va == vb and [(it.names, it.quality) for it in a] == [(it.names, it.quality) for it in b]
         for ga, gb in zip(one, two, strict=True)
-        for a, b in zip(ga, gb, strict=True)
+        for (va, a), (vb, b) in zip(ga, gb, strict=True)
     )
+    # the hidden group: the same clauses, indicators over any verb, no lexicon candidate
+    assert [v for v, _ in one[2]] == [v for v, _ in one[0]]
+    hidden_names = {n for _, items in one[2] for it in items for n in it.names}
+    assert "vs|*|search" in hidden_names and not any("|lexicon" in n for n in hidden_names)
+    assert not any(n.split("|")[1] in {v for v, _ in one[0]} for n in hidden_names
+                   if not n.startswith(("hc|", "pv|")))  # fmt: skip
     # deterministic: the same instances twice
     cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
     a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)

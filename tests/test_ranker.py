@@ -9,6 +9,7 @@ from test_inference import kitchen, lf
 from envlex.model.features import N_FEATURES
 from envlex.model.inference import Scored
 from envlex.model.ranker import (
+    ANY_VERB,
     FAMILIES,
     RankItem,
     Reranker,
@@ -37,8 +38,13 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     assert "pv|take|put|+On(x,x)" in names and "hc|cup|Cup" in names
     assert "vs|put|lexicon" in names and "vn|put|2" in names
     assert not any(n.startswith("near|") for n in names)
+    assert "rg|+On(o,o)" in names and "rg|+Near(R,o)" in names  # no description grounded
     walk = indicators(ctx, lf("(Near Robot Cup_1)"), "search")
     assert "near|put" in walk
+    roles = rank_context(_clause("put", "cup"), None, env.atoms, {"Cup_1": "d0"})
+    assert "rg|+On(d0,o)" in indicators(roles, lf("(On Cup_1 Sink_1)"), "search")
+    state = indicators(roles, lf("(state Cup_1 Water)"), "search")
+    assert "rg|+state(d0)" in state  # a state literal's role without its state name
     assert {n.split("|")[0] for n in names + walk} == set(FAMILIES)  # every family, no other
 
 
@@ -110,3 +116,50 @@ def test_reranker_reorders_a_known_verb_and_leaves_an_unknown_one() -> None:
     assert [c.form for c in out] == [place, walk] and out[0].score == pytest.approx(3.0)
     same = Reranker(ranker)(_clause("nuke", "cup"), None, env, ranked)
     assert same == ranked  # a verb without indicators keeps the CRF's order
+
+
+def test_an_unknown_verb_is_ranked_by_the_unseen_verb_ranker_over_any_verb() -> None:
+    env = kitchen()
+    walk, place = lf("(Near Robot Cup_1)"), lf("(On Cup_1 Table_1)")
+    feats = np.zeros(N_FEATURES)
+    ranked = [Scored(walk, "search", 2.0, feats), Scored(place, "search", 1.0, feats)]
+    unseen = SparseRanker(np.zeros(N_FEATURES), (f"near|{ANY_VERB}",), np.array([-4.0]))
+    ranker = SparseRanker(
+        np.zeros(N_FEATURES), ("va|put|+Near(Robot,x)",), np.array([5.0]), unseen=unseen
+    )
+    out = Reranker(ranker)(_clause("nuke", "cup"), None, env, ranked)
+    assert [c.form for c in out] == [place, walk]  # "only walks up to it" learned as bad
+    assert out[1].score == pytest.approx(-4.0)
+    known = Reranker(ranker)(_clause("put", "cup"), None, env, ranked)
+    assert [c.form for c in known] == [walk, place]  # a known verb: the main ranker
+    entry = [Scored(walk, "lexicon", 2.0, feats), Scored(place, "search", 1.0, feats)]
+    kept = Reranker(ranker)(_clause("nuke", "cup"), None, env, entry)
+    assert kept == entry  # the lexicon has the verb: not the unseen-verb ranker's kind of list
+    back = SparseRanker.from_json(ranker.to_json())
+    assert back.unseen is not None and back.unseen.names == unseen.names
+    assert np.array_equal(back.unseen.sparse, unseen.sparse)
+    assert SparseRanker.from_json(unseen.to_json()).unseen is None
+
+
+def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
+    from envlex.model.ranker_train import fit_unseen
+
+    star = ANY_VERB
+    lists = [
+        ("fill", [_item(0.0, f"near|{star}"), _item(1.0, f"va|{star}|+State(x,Water)")]),
+        ("put", [_item(0.0, f"va|{star}|+State(x,Water)"), _item(1.0, f"va|{star}|+On(x,x)")]),
+    ]
+    both = fit_unseen(lists, 1e-3)
+    assert set(both.names) == {f"near|{star}", f"va|{star}|+State(x,Water)", f"va|{star}|+On(x,x)"}
+    without_fill = fit_unseen(lists, 1e-3, exclude="fill")
+    assert f"near|{star}" not in without_fill.names  # only the fill list had it
+    assert without_fill.meta["lists"] == 1 and without_fill.meta["excluded"] == "fill"
+
+
+def test_fit_gives_no_weight_to_a_dropped_family() -> None:
+    lists = [[_item(0.0, "near|put", "rg|+Near(R,d0)"), _item(1.0, "rg|+In(d0,d1)")]] * 3
+    kept = fit(lists, 1e-3)
+    assert "rg|+In(d0,d1)" in kept.names
+    dropped = fit(lists, 1e-3, drop=("rg",))
+    assert dropped.names == ("near|put",) and dropped.sparse[0] < 0
+    assert dropped.score_names(["rg|+In(d0,d1)"], np.zeros(N_FEATURES)) == 0.0

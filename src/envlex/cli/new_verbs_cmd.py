@@ -60,7 +60,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--ranker",
         action="store_true",
         help="the envlex system's sparse ranker orders the candidates (its indicators of the "
-        "hidden verb set to 0)",
+        "hidden verb set to 0; a hidden verb's candidates go to its unseen-verb ranker, fit "
+        "again without that verb's clauses)",
     )
     p.add_argument(
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import sys
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -274,6 +274,7 @@ def run_protocol(
     backoff_penalty: float = 0.0,
     jobs: int = 1,
     ranker: SparseRanker | None = None,
+    unseen: Mapping[str, SparseRanker] | None = None,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
@@ -282,8 +283,10 @@ def run_protocol(
     system's verb back-off, :class:`~envlex.semantics.backoff.VerbBackoff` over the lexicon
     without it). ``ranker``: candidates are ordered by the envlex system's sparse ranker, with
     every indicator naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) on the
-    hidden side. ``jobs > 1`` shares the cases among that many forked processes; the report
-    is the same as with one (cases are independent: the lexicon does not grow here)."""
+    hidden side, whose unseen-verb ranker is ``unseen[verb]`` when given (one fit without the
+    verb's clauses, :func:`unseen_rankers`). ``jobs > 1`` shares the cases among that many
+    forked processes; the report is the same as with one (cases are independent: the
+    lexicon does not grow here)."""
     from envlex.model.envlex_system import BackoffEntries
     from envlex.semantics.backoff import VerbBackoff
 
@@ -296,7 +299,12 @@ def run_protocol(
         for v, (lex, _) in hidden.items()
     }
     if ranker is not None:
-        comps = {v: replace(c, rerank=Reranker(ranker.without_verb(v))) for v, c in comps.items()}
+
+        def hiding(v: str) -> SparseRanker:
+            out = ranker.without_verb(v)
+            return replace(out, unseen=unseen[v]) if unseen is not None else out
+
+        comps = {v: replace(c, rerank=Reranker(hiding(v))) for v, c in comps.items()}
         comp = replace(comp, rerank=Reranker(ranker))
     report = NewVerbReport(tuple(verbs))
     _WORK.update(
@@ -368,6 +376,9 @@ def new_verb_report(
     weights = model.weights if variant_weights == "full" else model.weights_no_env
     if ranker and model.ranker is None:
         raise InputError("the dev model has no sparse ranker (retrain it)")
+    unseen = None
+    if ranker and model.ranker is not None and model.ranker.unseen is not None:
+        unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)
     report = run_protocol(
         cases,
         verbs,
@@ -382,6 +393,7 @@ def new_verb_report(
         backoff_penalty=backoff_penalty,
         jobs=jobs,
         ranker=model.ranker if ranker else None,
+        unseen=unseen,
     )
     report.meta.update(
         seed=seed,
@@ -392,9 +404,34 @@ def new_verb_report(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         ranker=ranker,
+        unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
     return report
+
+
+def unseen_rankers(
+    model: Any,
+    fit_examples: Sequence[Any],
+    verbs: Sequence[str],
+    comp: Components,
+    cfg: InferenceConfig,
+    jobs: int = 1,
+    progress: bool = False,
+) -> dict[str, SparseRanker]:
+    """Per hidden verb, the dev model's unseen-verb ranker fit again without that verb's
+    clauses (and with every indicator naming it as the previous verb at 0): its lists are the
+    ones training made (:func:`~envlex.model.ranker_train.hidden_lists`, same folds, same
+    weights), so only the verb's own clauses are missing."""
+    from envlex.model.ranker_train import fit_unseen, hidden_lists
+
+    meta = model.ranker.meta
+    lists = hidden_lists(
+        fit_examples, model.weights, comp, cfg,
+        folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
+    )  # fmt: skip
+    l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
+    return {v: fit_unseen(lists, l2, exclude=v, roles=roles).without_verb(v) for v in verbs}
 
 
 def _bar(items: Iterable[Any], total: int) -> Iterable[Any]:

@@ -95,9 +95,31 @@ FormExecute = Callable[[Environment, LogicalForm], Solution]
 #: Extra lexical entries for a clause whose verb has none (verb back-off), each with an offset
 #: added to the score of the forms instantiated from it (e.g. a penalty for a weak relation).
 ExtraEntries = Callable[[Clause], Sequence[tuple[LexicalEntry, float]]]
-#: Re-scores a clause's ranked candidates ``(clause, previous clause, e_i, ranked)`` and
-#: returns them re-ranked (the envlex system's sparse ranker, :mod:`envlex.model.ranker`).
-Rerank = Callable[[Clause, Clause | None, Environment, list[Scored]], list[Scored]]
+#: Re-scores a clause's ranked candidates ``(clause, previous clause, e_i, ranked,
+#: described)`` and returns them re-ranked (the envlex system's sparse ranker,
+#: :mod:`envlex.model.ranker`); ``described`` is :func:`described_objects`'s answer.
+Rerank = Callable[
+    [Clause, Clause | None, Environment, list[Scored], Mapping[str, str]], list[Scored]
+]
+
+
+def described_objects(cc: ClauseContext) -> dict[str, str]:
+    """Object → ``"d<k>"`` for the best object of each description k of the clause (argmax
+    ρ; the first description wins an object two of them name)."""
+    out: dict[str, str] = {}
+    for d in range(len(cc.clause.descriptions)):
+        best = cc.best(d)
+        if best is not None and best not in out:
+            out[best] = f"d{d}"
+    return out
+
+
+def clause_context(
+    clause: Clause, env: Environment, comp: Components, recent: Sequence[str] = ()
+) -> ClauseContext:
+    """The :class:`ClauseContext` inference builds for ``clause`` in ``env``."""
+    gctx = comp.grounding_context(recent=tuple(recent))  # type: ignore[misc]
+    return ClauseContext(clause, env, comp.grounder, gctx, verb_of(clause))
 
 
 @dataclass
@@ -162,8 +184,8 @@ def candidates(
     Candidates with the same ground postcondition merge (the higher score is kept).
     """
     verb = verb_of(clause)
-    gctx = comp.grounding_context(recent=tuple(recent))  # type: ignore[misc]
-    cc = ClauseContext(clause, env, comp.grounder, gctx, verb)
+    cc = clause_context(clause, env, comp, recent)
+    gctx = cc.gctx
     states = stats.states or None
 
     cache: dict[tuple[LogicalForm, str], np.ndarray] = {}
@@ -244,7 +266,7 @@ def candidates(
             best[key] = s
     ranked = sorted(best.values(), key=rank_order)
     if comp.rerank is not None:
-        ranked = comp.rerank(clause, prev_clause, env, ranked)
+        ranked = comp.rerank(clause, prev_clause, env, ranked, described_objects(cc))
     return ranked, explored, approximated
 
 

@@ -11,7 +11,13 @@ indicators of what the candidate does, conditioned on the words of the clause:
 * ``near`` verb × "only walks up to things" (every literal a ``Near``);
 * ``env`` verb × abstract literal × whether it already holds in e_i (a no-op literal);
 * ``hc`` description head × category of a mapped object (``cup|Mug``);
-* ``pv`` previous verb × verb × abstract literal.
+* ``pv`` previous verb × verb × abstract literal;
+* ``rg`` a literal of the postcondition over the objects' roles in the clause
+  (``+In(d0,d1)``: the first description's object into the second's; ``-Grasping(R,o)``: let
+  go of an object no description names; a state literal keeps no state name,
+  ``+state(d0)``): what the verb does to what the text describes, whatever the verb (by
+  default only the unseen-verb ranker weighs it: ``[model] ranker_roles`` and
+  ``ranker_unseen_roles``).
 
 The weights are fit (:func:`fit`) to put first the candidates closest to the demonstration
 (Jaccard), over the candidate lists of every training text: the fit texts cross-fitted (each
@@ -35,11 +41,14 @@ from envlex.language.lexical import verb_key
 from envlex.model.features import N_FEATURES
 from envlex.model.inference import Scored, rank_order
 from envlex.semantics.logical_form import LogicalForm, is_var, substitute
-from envlex.world.environment import Atom, Environment, Literal, category_of
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 from envlex.world.instruction import Clause
 
 #: The indicator families (the prefixes of the indicator names).
-FAMILIES: tuple[str, ...] = ("va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv")
+FAMILIES: tuple[str, ...] = ("va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg")
+
+#: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
+ANY_VERB = "*"
 
 
 @dataclass(frozen=True)
@@ -50,15 +59,24 @@ class RankContext:
     prev_verb: str
     heads: tuple[str, ...]
     atoms: frozenset[Atom]
+    #: object → its role ``d<k>``: the best object of the clause's k-th description
+    described: Mapping[str, str] = field(default_factory=dict)
 
 
-def rank_context(clause: Clause, prev_clause: Clause | None, atoms: frozenset[Atom]) -> RankContext:
-    """The :class:`RankContext` of a clause in an environment whose true atoms are ``atoms``."""
+def rank_context(
+    clause: Clause,
+    prev_clause: Clause | None,
+    atoms: frozenset[Atom],
+    described: Mapping[str, str] | None = None,
+) -> RankContext:
+    """The :class:`RankContext` of a clause in an environment whose true atoms are ``atoms``
+    (``described``: :func:`envlex.model.inference.described_objects`)."""
     return RankContext(
         verb_key(clause.verb),
         verb_key(prev_clause.verb) if prev_clause is not None else "",
         tuple(d.head.lower() for d in clause.descriptions),
         atoms,
+        dict(described or {}),
     )
 
 
@@ -76,6 +94,15 @@ def _abstract(lit: Literal) -> str:
 
 def _categorical(lit: Literal) -> str:
     return _shown(lit, category_of)
+
+
+def _role(lit: Literal, described: Mapping[str, str]) -> str:
+    """``+Pred(roles)``: Robot as ``R``, a described object as its ``d<k>``, any other as
+    ``o``; a state literal without its state name."""
+    args = lit.atom.args
+    n = 1 if lit.atom.pred == "state" else len(args)
+    shown = ["R" if a == ROBOT else described.get(a, "o") for a in args[:n]]
+    return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
 
 
 def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
@@ -100,6 +127,7 @@ def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
     for o in form.objects:
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
+    out.extend(f"rg|{_role(lit, ctx.described)}" for lit in post)
     return out
 
 
@@ -115,12 +143,17 @@ class RankItem:
 
 @dataclass(frozen=True)
 class SparseRanker:
-    """Weights of the 16 features (``dense``) and of the indicators ``names`` (``sparse``)."""
+    """Weights of the 16 features (``dense``) and of the indicators ``names`` (``sparse``).
+
+    ``unseen``: the ranker of the candidates of a verb this one has no indicator of, fit on
+    training clauses whose verb was hidden (indicators over :data:`ANY_VERB`;
+    :func:`envlex.model.ranker_train.hidden_lists`), or ``None``."""
 
     dense: np.ndarray
     names: tuple[str, ...]
     sparse: np.ndarray
     meta: Mapping[str, Any] = field(default_factory=dict)
+    unseen: SparseRanker | None = None
 
     @cached_property
     def index(self) -> dict[str, int]:
@@ -161,6 +194,7 @@ class SparseRanker:
             "names": list(self.names),
             "sparse": [float(x) for x in self.sparse],
             "meta": dict(self.meta),
+            "unseen": self.unseen.to_json() if self.unseen is not None else None,
         }
 
     @classmethod
@@ -173,7 +207,8 @@ class SparseRanker:
             raise ValueError("ranker weights do not match its features")
         if not (np.all(np.isfinite(dense)) and np.all(np.isfinite(sparse))):
             raise ValueError("ranker weights must be finite")
-        return cls(dense, names, sparse, dict(data.get("meta", {})))
+        unseen = cls.from_json(data["unseen"]) if data.get("unseen") else None
+        return cls(dense, names, sparse, dict(data.get("meta", {})), unseen)
 
 
 def _names_verb(name: str, verb: str) -> bool:
@@ -217,21 +252,31 @@ def _design(
     return sp.hstack([d, sparse]).tocsr(), np.asarray(quality), np.asarray(offsets)
 
 
-def vocabulary(lists: Iterable[Sequence[RankItem]]) -> dict[str, int]:
-    """Every indicator of the lists, numbered in sorted order (deterministic)."""
-    names = sorted({n for items in lists for it in items for n in it.names})
+def vocabulary(lists: Iterable[Sequence[RankItem]], drop: Iterable[str] = ()) -> dict[str, int]:
+    """Every indicator of the lists but those of the families ``drop``, numbered in sorted
+    order (deterministic)."""
+    gone = set(drop)
+    names = sorted(
+        {n for items in lists for it in items for n in it.names if n.split("|", 1)[0] not in gone}
+    )
     return {n: i for i, n in enumerate(names)}
 
 
-def fit(lists: Sequence[Sequence[RankItem]], l2: float, max_iter: int = 400) -> SparseRanker:
+def fit(
+    lists: Sequence[Sequence[RankItem]],
+    l2: float,
+    max_iter: int = 400,
+    drop: Sequence[str] = (),
+) -> SparseRanker:
     """Weights maximizing the mean log-probability of each list's closest candidates
-    (uniform over ties; lists whose best Jaccard is 0 are left out) minus ``l2``·|θ|²."""
+    (uniform over ties; lists whose best Jaccard is 0 are left out) minus ``l2``·|θ|²; the
+    indicator families ``drop`` get no weight (they then count 0 when scoring)."""
     import scipy.optimize
 
     useful = [items for items in lists if items and max(it.quality for it in items) > 0.0]
     if not useful:
         return SparseRanker(np.zeros(N_FEATURES), (), np.zeros(0), {"lists": 0})
-    vocab = vocabulary(useful)
+    vocab = vocabulary(useful, drop)
     x, quality, offsets = _design(useful, vocab)
     sizes = np.diff(offsets)
     starts = offsets[:-1]
@@ -275,19 +320,30 @@ class Reranker:
     """``Components.rerank``: the candidates of a clause ordered by a :class:`SparseRanker`
     (each keeps its 16 features; its score becomes the ranker's).
 
-    A verb the ranker knows nothing about (no indicator of it) keeps the CRF's order: its
-    candidates are the search's, which the ranker was hardly fit on, and on the new-verb
-    protocol ranking them with its verb-free weights alone reached less END than the CRF."""
+    A verb the ranker knows nothing about (no indicator of it) whose candidates hold no
+    lexicon entry (a new verb: they are the search's) is ranked by the unseen-verb ranker,
+    over :data:`ANY_VERB`, which was fit on such lists; the main ranker was hardly fit on them
+    (ranking them with its verb-free weights reached less END than the CRF on the new-verb
+    protocol). Any other verb it knows nothing about keeps the CRF's order (the unseen-verb
+    ranker never saw a lexicon entry's candidate)."""
 
     ranker: SparseRanker
 
     def __call__(
-        self, clause: Clause, prev_clause: Clause | None, env: Environment, ranked: list[Scored]
+        self,
+        clause: Clause,
+        prev_clause: Clause | None,
+        env: Environment,
+        ranked: list[Scored],
+        described: Mapping[str, str] | None = None,
     ) -> list[Scored]:
-        ctx = rank_context(clause, prev_clause, env.atoms)
+        ctx = rank_context(clause, prev_clause, env.atoms, described)
+        ranker: SparseRanker | None = self.ranker
         if ctx.verb not in self.ranker.verbs:
+            new_verb = not any(c.source == "lexicon" for c in ranked)
+            ranker = self.ranker.unseen if new_verb else None
+            ctx = replace(ctx, verb=ANY_VERB)
+        if ranker is None:
             return ranked
-        rescored = [
-            replace(c, score=self.ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked
-        ]
+        rescored = [replace(c, score=ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked]
         return sorted(rescored, key=rank_order)

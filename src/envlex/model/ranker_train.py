@@ -10,18 +10,36 @@ and its Jaccard with the demonstrated postcondition. Lists come from every train
 * the tuning texts, from the model's own lexicon and statistics.
 
 The grounder stays the one fit on all fit texts, as for the CRF's cross-fitting.
+
+The *unseen-verb ranker* (``SparseRanker.unseen``) orders the candidates of a verb the main
+ranker knows nothing about. Its lists are the fit texts' clauses again, cross-fitted in the
+same folds, each generated as if its verb were new (:func:`hidden_lists`): no lexicon entry of
+the verb, the statistics of the other folds recounted without its clauses (as the new-verb
+protocol hides a verb), so the candidates are the search's, as a new verb's are. Its
+indicators name no verb (:data:`~envlex.model.ranker.ANY_VERB`): it learns what the search's
+forms that match demonstrations look like whatever the verb (which literals over which
+categories, no-op literals, "only walks up to things", description head × category).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from envlex.model.features import FeatureStats
-from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
+from envlex.model.inference import (
+    Components,
+    InferenceConfig,
+    candidates,
+    clause_context,
+    described_objects,
+    recent_objects,
+)
 from envlex.model.ranker import (
+    ANY_VERB,
     RankItem,
     SparseRanker,
     fit,
@@ -39,22 +57,49 @@ from envlex.world.veil import Example
 _LISTS: dict[str, Any] = {}
 
 
-#: One group of texts with the lexicon and statistics its candidates come from.
-Group = tuple[Sequence[Example], Lexicon, FeatureStats]
+#: One group of texts with the lexicon and statistics its candidates come from, and, for
+#: lists made as if each clause's verb were new, the texts those were induced from (else
+#: ``None``).
+Group = tuple[Sequence[Example], Lexicon, FeatureStats, Sequence[Example] | None]
+
+#: A verb key and one clause's list of candidates.
+VerbList = tuple[str, list[RankItem]]
+
+#: Per worker process: (group, verb) → the group's lexicon and statistics without the verb.
+_HIDDEN: dict[tuple[int, str], tuple[Lexicon, FeatureStats]] = {}
 
 
-def _text_lists(task: tuple[int, int]) -> list[list[RankItem]]:
-    """The lists of text ``k`` of group ``g`` (``task = (g, k)``)."""
+def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats]:
+    """Group ``g``'s lexicon and statistics as if ``verb`` had never been seen (memoized)."""
+    from envlex.semantics.lexicon import Lexicon as Entries
+
+    key = (g, verb)
+    if key not in _HIDDEN:
+        _, lexicon, stats, sources = _LISTS["groups"][g]
+        lex = Entries()
+        for entry in lexicon:
+            if entry.verb != verb:
+                lex.add(entry, lexicon.count(entry))
+        _HIDDEN[key] = (lex, FeatureStats.without_verb(sources, verb, stats.states))
+    return _HIDDEN[key]
+
+
+def _text_lists(task: tuple[int, int]) -> list[VerbList]:
+    """The lists of text ``k`` of group ``g`` (``task = (g, k)``), each with its verb."""
+    from envlex.language.lexical import verb_key
     from envlex.semantics.lexicon import training_instances
     from envlex.world.outcome import jaccard
 
     g, k = task
-    examples, lexicon, stats = _LISTS["groups"][g]
+    examples, lexicon, stats, sources = _LISTS["groups"][g]
     ex = examples[k]
     weights, comp, cfg = _LISTS["weights"], _LISTS["comp"], _LISTS["cfg"]
     seq = [t for t in training_instances([ex]) if t.postcondition]
-    out = []
+    out: list[VerbList] = []
     for i, t in enumerate(seq):
+        verb = verb_key(t.verb)
+        if sources is not None:
+            lexicon, stats = _without(g, verb)
         prev = seq[i - 1] if i else None
         recent = recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
         ranked, _, _ = candidates(
@@ -69,17 +114,19 @@ def _text_lists(task: tuple[int, int]) -> list[list[RankItem]]:
             cfg,
             recent,
         )
-        ctx = rank_context(t.clause, prev.clause if prev else None, t.before.atoms)
-        out.append(
-            [
-                RankItem(
-                    c.feats,
-                    tuple(indicators(ctx, c.form, c.source)),
-                    jaccard(c.form.postcondition, t.postcondition),
-                )
-                for c in ranked
-            ]
-        )
+        described = described_objects(clause_context(t.clause, t.before, comp, recent))
+        ctx = rank_context(t.clause, prev.clause if prev else None, t.before.atoms, described)
+        if sources is not None:
+            ctx = replace(ctx, verb=ANY_VERB)
+        items = [
+            RankItem(
+                c.feats,
+                tuple(indicators(ctx, c.form, c.source)),
+                jaccard(c.form.postcondition, t.postcondition),
+            )
+            for c in ranked
+        ]
+        out.append((verb, items))
     return out
 
 
@@ -90,20 +137,65 @@ def rank_lists(
     cfg: InferenceConfig,
     jobs: int = 1,
     progress: bool = False,
-) -> list[list[list[RankItem]]]:
+) -> list[list[VerbList]]:
     """The lists of each group's texts (in order; the same with any ``jobs``). All groups
     share one pool of processes, so none waits for another's slowest text."""
-    tasks = [(g, k) for g, (examples, _, _) in enumerate(groups) for k in range(len(examples))]
+    tasks = [(g, k) for g, group in enumerate(groups) for k in range(len(group[0]))]
     _LISTS.update(groups=groups, weights=weights, comp=comp, cfg=cfg)
     try:
         done = ordered_map(_text_lists, tasks, jobs)
         parts = list(progress_bar(done, len(tasks), progress, "ranker candidates"))
     finally:
         _LISTS.clear()
-    out: list[list[list[RankItem]]] = [[] for _ in groups]
+        _HIDDEN.clear()
+    out: list[list[VerbList]] = [[] for _ in groups]
     for (g, _), part in zip(tasks, parts, strict=True):
         out[g].extend(part)
     return out
+
+
+def fold_groups(fit_examples: Sequence[Example], folds: int, hidden: bool = False) -> list[Group]:
+    """The fit texts dealt in id order into ``folds`` folds, each with the lexicon and
+    statistics of the other folds; ``hidden``: for lists made as if each verb were new."""
+    from envlex.semantics.lexicon import induce_lexicon, training_instances
+
+    ordered = sorted(fit_examples, key=lambda ex: ex.id)
+    k = max(1, folds)
+    out: list[Group] = []
+    for j in range(k):
+        held = [ex for n, ex in enumerate(ordered) if n % k == j]
+        rest = [ex for n, ex in enumerate(ordered) if n % k != j] if k > 1 else ordered
+        fold_lex = induce_lexicon(training_instances(rest))
+        out.append((held, fold_lex, FeatureStats.from_examples(rest), rest if hidden else None))
+    return out
+
+
+def hidden_lists(
+    fit_examples: Sequence[Example],
+    weights: np.ndarray,
+    comp: Components,
+    cfg: InferenceConfig,
+    *,
+    folds: int = 3,
+    jobs: int = 1,
+    progress: bool = False,
+) -> list[VerbList]:
+    """The unseen-verb ranker's lists: every fit clause's candidates as if its verb were new
+    (see the module docstring), with its verb, in text order."""
+    groups = rank_lists(fold_groups(fit_examples, folds, hidden=True), weights, comp, cfg, jobs,
+                        progress)  # fmt: skip
+    return [vl for g in groups for vl in g]
+
+
+def fit_unseen(
+    lists: Sequence[VerbList], l2: float, exclude: str = "", roles: bool = True
+) -> SparseRanker:
+    """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
+    protocol that hides that verb must not learn from its clauses); ``roles``: with the
+    role family ``rg``."""
+    drop = () if roles else ("rg",)
+    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop)
+    return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
 
 def train_ranker(
@@ -117,39 +209,63 @@ def train_ranker(
     *,
     folds: int = 3,
     l2: float = 3e-3,
+    unseen_l2: float | None = 1e-3,
+    roles: bool = False,
+    unseen_roles: bool = True,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
-    """The ranker fit on the lists of every training text (see the module docstring).
+    """The ranker fit on the lists of every training text (see the module docstring), with
+    its unseen-verb ranker fit with ``unseen_l2`` (``None``: none); the role family ``rg``
+    is weighed by the main ranker with ``roles``, by the unseen-verb one with ``unseen_roles``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
-    against that of the 16 CRF weights on the same lists.
+    against that of the 16 CRF weights on the same lists (``unseen_*``: the same for the
+    unseen-verb ranker on that fold's lists with the verbs hidden).
     """
-    from envlex.semantics.lexicon import induce_lexicon, training_instances
-
-    ordered = sorted(fit_examples, key=lambda ex: ex.id)
     k = max(1, folds)
-    sources: list[Group] = []
-    for j in range(k):
-        held = [ex for n, ex in enumerate(ordered) if n % k == j]
-        rest = [ex for n, ex in enumerate(ordered) if n % k != j] if k > 1 else ordered
-        fold_lex = induce_lexicon(training_instances(rest))
-        sources.append((held, fold_lex, FeatureStats.from_examples(rest)))
-    sources.append((list(tune_examples), lexicon, stats))
-    groups = rank_lists(sources, weights, comp, cfg, jobs, progress)
-    lists = [items for g in groups for items in g]
-    ranker = fit(lists, l2)
-    meta = dict(ranker.meta, folds=folds)
-    if k > 1 and groups[0]:
+    sources = fold_groups(fit_examples, k)
+    sources.append((list(tune_examples), lexicon, stats, None))
+    n_known = len(sources)
+    if unseen_l2 is not None:
+        sources.extend(fold_groups(fit_examples, k, hidden=True))
+    made = rank_lists(sources, weights, comp, cfg, jobs, progress)
+    groups = [[items for _, items in g] for g in made]
+    known = groups[:n_known]
+    drop = () if roles else ("rg",)
+    ranker = fit([items for g in known for items in g], l2, drop=drop)
+    meta = dict(ranker.meta, folds=folds, roles=roles)
+
+    def crf(it: RankItem) -> float:
+        return float(it.feats @ weights)
+
+    if k > 1 and known[0]:
         # lists it was not fit on: the first fold of the fit texts, against the CRF's weights
         # (which were tuned on the tuning texts, not on these)
-        held_fit = fit([items for g in groups[1:] for items in g], l2)
+        held_fit = fit([items for g in known[1:] for items in g], l2, drop=drop)
         meta.update(
-            held_out_lists=len(groups[0]),
-            held_out_top1_jaccard=round(top1_quality(groups[0], item_score(held_fit)), 4),
-            held_out_top1_jaccard_crf=round(
-                top1_quality(groups[0], lambda it: float(it.feats @ weights)), 4
-            ),
+            held_out_lists=len(known[0]),
+            held_out_top1_jaccard=round(top1_quality(known[0], item_score(held_fit)), 4),
+            held_out_top1_jaccard_crf=round(top1_quality(known[0], crf), 4),
         )
-    return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta)
+    unseen = None
+    if unseen_l2 is not None:
+        hidden = groups[n_known:]
+        unseen_drop = () if unseen_roles else ("rg",)
+        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=unseen_drop)
+        meta.update(
+            unseen_lists=unseen.meta["lists"], unseen_l2=unseen_l2, unseen_roles=unseen_roles
+        )
+        if k > 1 and hidden[0]:
+            held_unseen = fit(
+                [items for g in hidden[1:] for items in g], unseen_l2, drop=unseen_drop
+            )
+            meta.update(
+                unseen_held_out_lists=len(hidden[0]),
+                unseen_held_out_top1_jaccard=round(
+                    top1_quality(hidden[0], item_score(held_unseen)), 4
+                ),
+                unseen_held_out_top1_jaccard_crf=round(top1_quality(hidden[0], crf), 4),
+            )
+    return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta, unseen)

@@ -68,7 +68,7 @@ STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 4
+MODEL_VERSION = 5
 
 
 @dataclass(frozen=True)
@@ -100,6 +100,12 @@ class TrainConfig:
     ranker: bool = True
     ranker_folds: int = 3
     ranker_l2: float = 3e-3  # chosen on the dev split (docs/model.md, "The sparse ranker")
+    # its unseen-verb ranker (lists with each clause's verb hidden) and that one's L2 penalty
+    ranker_unseen: bool = True
+    ranker_unseen_l2: float = 1e-3  # chosen on the new-verb protocol (docs/model.md)
+    # the role indicators (rg) in the main ranker, and in the unseen-verb one
+    ranker_roles: bool = False
+    ranker_unseen_roles: bool = True
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -271,7 +277,10 @@ def train_model(
 
         ranker = train_ranker(
             fit_examples, tune_examples, lexicon, stats, full.weights, comp, icfg,
-            folds=tcfg.ranker_folds, l2=tcfg.ranker_l2, jobs=train_jobs(), progress=progress,
+            folds=tcfg.ranker_folds, l2=tcfg.ranker_l2,
+            unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
+            roles=tcfg.ranker_roles, unseen_roles=tcfg.ranker_unseen_roles,
+            jobs=train_jobs(), progress=progress,
         )  # fmt: skip
         meta["ranker"] = dict(ranker.meta)
     return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style, ranker)
