@@ -55,7 +55,9 @@ def test_training_config_sets_realign_only_when_it_differs() -> None:
     cfg = {"seed": 13, "model": {"beam": 1}}
     assert training_config(cfg, EnvlexParts(realign=False)) == cfg  # the paper's model, shared
     trained = training_config(cfg, EnvlexParts(realign=True))
-    assert trained["model"] == {"beam": 1, "realign": True} and cfg["model"] == {"beam": 1}
+    # a model trained for re-alignment alone has no unseen-verb ranker (make eval's time)
+    assert trained["model"] == {"beam": 1, "realign": True, "ranker_unseen": False}
+    assert cfg["model"] == {"beam": 1}
 
 
 def test_demonstration_origin_reads_plain_and_backoff_origins() -> None:

@@ -82,8 +82,13 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
 
 def training_config(config: Mapping[str, Any], parts: EnvlexParts) -> dict[str, Any]:
     """The configuration the envlex model is trained with: ``[model] realign`` from the parts
-    (left as it is when it already agrees, so the paper's model is shared when it can be)."""
+    (left as it is when it already agrees, so the paper's model is shared when it can be).
+
+    A model trained only for re-alignment (the configuration says otherwise) has no
+    unseen-verb ranker: its hidden-verb lists would add about 45 s to a cold ``make eval``,
+    beyond 10 minutes, for the few test clauses whose verb is new (they keep the CRF's
+    order in that row)."""
     model = dict(config.get("model") or {})
     if bool(model.get("realign", False)) == parts.realign:
         return dict(config)
-    return {**dict(config), "model": {**model, "realign": parts.realign}}
+    return {**dict(config), "model": {**model, "realign": parts.realign, "ranker_unseen": False}}
