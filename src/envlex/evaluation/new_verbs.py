@@ -44,6 +44,7 @@ from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
 from envlex.model.ranker import Reranker, SparseRanker
+from envlex.model.stats import hide_verb
 from envlex.semantics.lexicon import Lexicon, training_instances
 from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
 from envlex.workers import ordered_map
@@ -59,25 +60,6 @@ MAPPED_JACCARD = 0.5
 
 
 # --------------------------------------------------------------------------- hiding a verb
-
-
-def hide_verb(
-    lexicon: Lexicon, stats: FeatureStats, fit_examples: Sequence[Any], verb: str
-) -> tuple[Lexicon, FeatureStats]:
-    """``lexicon`` and ``stats`` as if ``verb`` (any inflection) had never been seen.
-
-    The lexicon loses the verb's entries. The statistics are recounted from ``fit_examples``
-    without the verb's clauses at all, which is stricter than dropping the tables keyed by the
-    verb: the verb-independent counts (literal, pair and transition tables, the overlap
-    estimates) do not see its postconditions either (a clause of the verb breaks the chain of
-    transitions). The state catalog and the affordances, read from the environments, stay.
-    """
-    key = verb_key(verb)
-    lex = Lexicon()
-    for entry in lexicon:
-        if entry.verb != key:
-            lex.add(entry, lexicon.count(entry))
-    return lex, FeatureStats.without_verb(fit_examples, key, stats.states)
 
 
 def protocol_verbs(fit_examples: Sequence[Any], min_clauses: int = MIN_CLAUSES) -> tuple[str, ...]:

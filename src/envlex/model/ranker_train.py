@@ -48,6 +48,7 @@ from envlex.model.ranker import (
     rank_context,
     top1_quality,
 )
+from envlex.model.stats import hide_verb
 from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
 from envlex.workers import ordered_map
@@ -71,16 +72,10 @@ _HIDDEN: dict[tuple[int, str], tuple[Lexicon, FeatureStats]] = {}
 
 def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats]:
     """Group ``g``'s lexicon and statistics as if ``verb`` had never been seen (memoized)."""
-    from envlex.semantics.lexicon import Lexicon as Entries
-
     key = (g, verb)
     if key not in _HIDDEN:
         _, lexicon, stats, sources = _LISTS["groups"][g]
-        lex = Entries()
-        for entry in lexicon:
-            if entry.verb != verb:
-                lex.add(entry, lexicon.count(entry))
-        _HIDDEN[key] = (lex, FeatureStats.without_verb(sources, verb, stats.states))
+        _HIDDEN[key] = hide_verb(lexicon, stats, sources, verb)
     return _HIDDEN[key]
 
 
@@ -170,6 +165,11 @@ def fold_groups(fit_examples: Sequence[Example], folds: int, hidden: bool = Fals
     return out
 
 
+def known_groups(groups: Sequence[Group]) -> list[Group]:
+    """The same folds for lists of the clauses' own verbs (no texts to hide a verb from)."""
+    return [(held, lex, stats, None) for held, lex, stats, _ in groups]
+
+
 def hidden_lists(
     fit_examples: Sequence[Example],
     weights: np.ndarray,
@@ -193,9 +193,33 @@ def fit_unseen(
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``."""
-    drop = () if roles else ("rg",)
-    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop)
+    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=_dropped(roles))
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
+
+
+def _dropped(roles: bool) -> tuple[str, ...]:
+    """The families a ranker is fit without: the role family unless ``roles``."""
+    return () if roles else ("rg",)
+
+
+def _held_out(
+    groups: Sequence[Sequence[list[RankItem]]],
+    l2: float,
+    drop: Sequence[str],
+    weights: np.ndarray,
+    prefix: str,
+) -> dict[str, Any]:
+    """How a ranker ranks lists it was not fit on: fit on every group but the first (the
+    first fold of the fit texts), the mean Jaccard of its first candidate there against the
+    CRF weights' (tuned on the tuning texts, not on these)."""
+    held = fit([items for g in groups[1:] for items in g], l2, drop=drop)
+    return {
+        f"{prefix}_lists": len(groups[0]),
+        f"{prefix}_top1_jaccard": round(top1_quality(groups[0], item_score(held)), 4),
+        f"{prefix}_top1_jaccard_crf": round(
+            top1_quality(groups[0], lambda it: float(it.feats @ weights)), 4
+        ),
+    }
 
 
 def train_ranker(
@@ -225,47 +249,28 @@ def train_ranker(
     unseen-verb ranker on that fold's lists with the verbs hidden).
     """
     k = max(1, folds)
-    sources = fold_groups(fit_examples, k)
+    folded = fold_groups(fit_examples, k, hidden=True)  # each fold's lexicon counted once
+    sources = known_groups(folded)
     sources.append((list(tune_examples), lexicon, stats, None))
     n_known = len(sources)
     if unseen_l2 is not None:
-        sources.extend(fold_groups(fit_examples, k, hidden=True))
+        sources.extend(folded)
     made = rank_lists(sources, weights, comp, cfg, jobs, progress)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    drop = () if roles else ("rg",)
-    ranker = fit([items for g in known for items in g], l2, drop=drop)
+    ranker = fit([items for g in known for items in g], l2, drop=_dropped(roles))
     meta = dict(ranker.meta, folds=folds, roles=roles)
-
-    def crf(it: RankItem) -> float:
-        return float(it.feats @ weights)
-
     if k > 1 and known[0]:
-        # lists it was not fit on: the first fold of the fit texts, against the CRF's weights
-        # (which were tuned on the tuning texts, not on these)
-        held_fit = fit([items for g in known[1:] for items in g], l2, drop=drop)
-        meta.update(
-            held_out_lists=len(known[0]),
-            held_out_top1_jaccard=round(top1_quality(known[0], item_score(held_fit)), 4),
-            held_out_top1_jaccard_crf=round(top1_quality(known[0], crf), 4),
-        )
+        meta.update(_held_out(known, l2, _dropped(roles), weights, "held_out"))
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
-        unseen_drop = () if unseen_roles else ("rg",)
-        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=unseen_drop)
+        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=_dropped(unseen_roles))
         meta.update(
             unseen_lists=unseen.meta["lists"], unseen_l2=unseen_l2, unseen_roles=unseen_roles
         )
         if k > 1 and hidden[0]:
-            held_unseen = fit(
-                [items for g in hidden[1:] for items in g], unseen_l2, drop=unseen_drop
-            )
             meta.update(
-                unseen_held_out_lists=len(hidden[0]),
-                unseen_held_out_top1_jaccard=round(
-                    top1_quality(hidden[0], item_score(held_unseen)), 4
-                ),
-                unseen_held_out_top1_jaccard_crf=round(top1_quality(hidden[0], crf), 4),
+                _held_out(hidden, unseen_l2, _dropped(unseen_roles), weights, "unseen_held_out")
             )
     return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta, unseen)

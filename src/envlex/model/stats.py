@@ -14,7 +14,7 @@ from collections import Counter
 from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from envlex.language.lexical import verb_key
 from envlex.model.overlap import OverlapIndex
@@ -25,6 +25,9 @@ from envlex.semantics.logical_form import (
 )
 from envlex.world.environment import Literal, ObjectInfo, category_of
 from envlex.world.veil import Example
+
+if TYPE_CHECKING:
+    from envlex.semantics.lexicon import Lexicon
 
 T = TypeVar("T")
 
@@ -406,3 +409,25 @@ FAMILIES: tuple[str, ...] = ("c2", "a2")
 
 #: Weight of the all-verb estimate when an unseen verb borrows from its neighbours.
 BACKOFF_WEIGHT = 1.0
+
+
+def hide_verb(
+    lexicon: Lexicon, stats: FeatureStats, fit_examples: Sequence[Example], verb: str
+) -> tuple[Lexicon, FeatureStats]:
+    """``lexicon`` and ``stats`` as if ``verb`` (any inflection) had never been seen (the
+    new-verb protocol, and the unseen-verb ranker's training lists).
+
+    The lexicon loses the verb's entries. The statistics are recounted from ``fit_examples``
+    without the verb's clauses at all, which is stricter than dropping the tables keyed by the
+    verb: the verb-independent counts (literal, pair and transition tables, the overlap
+    estimates) do not see its postconditions either (a clause of the verb breaks the chain of
+    transitions). The state catalog and the affordances, read from the environments, stay.
+    """
+    from envlex.semantics.lexicon import Lexicon as Entries
+
+    key = verb_key(verb)
+    lex = Entries()
+    for entry in lexicon:
+        if entry.verb != key:
+            lex.add(entry, lexicon.count(entry))
+    return lex, FeatureStats.without_verb(fit_examples, key, stats.states)
