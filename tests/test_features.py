@@ -317,3 +317,26 @@ def test_features_without_the_environment_give_the_masked_score() -> None:
     assert full[others].tolist() == bare[others].tolist()
     w = np.linspace(-1.0, 1.0, len(FEATURE_NAMES)) * env_mask()
     assert float(full @ w) == float(bare @ w)
+
+
+def test_an_unseen_verbs_overlap_does_not_depend_on_what_was_asked_before() -> None:
+    # an unseen verb borrows from all verbs, whose concrete families count only postconditions
+    # sharing a category: the memo must keep one value per category set, not the first one
+    from envlex.model.stats import family_keys, post_categories
+    from envlex.semantics.lexicon import training_instances
+    from envlex.world.demo_set import load_demo_examples
+
+    examples = load_demo_examples()
+    posts = [t.postcondition for t in training_instances(examples) if t.postcondition]
+    first = posts[0]
+    other = next(p for p in posts if post_categories(p) != post_categories(first))
+    keys = family_keys("c2", first)
+
+    def asked(order: list[frozenset]) -> dict[frozenset, float]:
+        st = FeatureStats.from_examples(examples)
+        return {
+            post_categories(p): st.overlap("c2", keys, post_categories(p), "frobnicate")
+            for p in order
+        }
+
+    assert asked([first, other]) == asked([other, first])

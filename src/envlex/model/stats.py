@@ -357,7 +357,10 @@ class FeatureStats:
         ``None``); concrete families count only postconditions sharing a category with
         ``cats`` when unconditioned. An unseen verb borrows from its WordNet neighbours and,
         with weight :data:`BACKOFF_WEIGHT`, from all verbs."""
-        memo_key = (family, verb, keys, cats if verb is None else None)
+        # the categories count unconditioned, and so for an unseen verb (which borrows from
+        # all verbs): then they are part of the key, else the first caller's would stick
+        unconditioned = verb is None or self.n_verb.get(verb, 0) == 0
+        memo_key = (family, verb, keys, cats if unconditioned else None)
         found = self._memo.get(memo_key)
         if found is not None:
             return found
