@@ -79,5 +79,9 @@ class OverlapIndex:
                 inter[ix] += 1.0
         i = inter[rows]
         union = len(keys) + self.sizes[rows] - i
-        jac = np.divide(i, union, out=np.ones_like(i), where=union > 0)
-        return float(jac.mean())
+        if keys:  # then every union holds a key: no empty one to call 1 (both sets empty)
+            jac = i / union
+        else:
+            jac = np.divide(i, union, out=np.ones_like(i), where=union > 0)
+        # add.reduce / n is what mean() computes, without its per-call overhead (hot path)
+        return float(np.add.reduce(jac) / len(rows))

@@ -357,15 +357,16 @@ class FeatureStats:
         ``None``); concrete families count only postconditions sharing a category with
         ``cats`` when unconditioned. An unseen verb borrows from its WordNet neighbours and,
         with weight :data:`BACKOFF_WEIGHT`, from all verbs."""
-        # the categories count unconditioned, and so for an unseen verb (which borrows from
-        # all verbs): then they are part of the key, else the first caller's would stick
+        # the categories count for a concrete family unconditioned, and so for an unseen verb
+        # (which borrows from all verbs): then they are part of the key, else the first
+        # caller's would stick; elsewhere they are not, so that the estimate is reused
+        restrict = cats if family.startswith("c") else None
         unconditioned = verb is None or self.n_verb.get(verb, 0) == 0
-        memo_key = (family, verb, keys, cats if unconditioned else None)
+        memo_key = (family, verb, keys, restrict if unconditioned else None)
         found = self._memo.get(memo_key)
         if found is not None:
             return found
         index = self._indices()[family]
-        restrict = cats if family.startswith("c") else None
         if verb is None:
             val = index.expected_jaccard(keys, index.rows(None, restrict))
         elif self.n_verb.get(verb, 0) > 0:
