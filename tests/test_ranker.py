@@ -45,7 +45,28 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     assert "rg|+On(d0,o)" in indicators(roles, lf("(On Cup_1 Sink_1)"), "search")
     state = indicators(roles, lf("(state Cup_1 Water)"), "search")
     assert "rg|+state(d0)" in state  # a state literal's role without its state name
-    assert {n.split("|")[0] for n in names + walk} == set(FAMILIES)  # every family, no other
+    families = {n.split("|")[0] for n in names + walk + state}
+    assert families == set(FAMILIES)  # every family, no other
+
+
+def test_word_indicators_pair_the_clause_words_with_state_names() -> None:
+    """ws: each word of the clause but the verb and function words × a state literal's state
+    name, and ``match`` when the state name holds one of the words (a particle the parse
+    dropped is still in the clause's text)."""
+    from envlex.model.ranker import clause_words, state_words
+
+    turn = Clause("turn", (Description("TV", "TV"),), (), ". Turn on the TV")
+    assert clause_words(turn) == ("on", "tv")
+    assert state_words("TapIsOn") == {"tap", "on"} and state_words("Water") == {"water"}
+    env = kitchen()
+    ctx = rank_context(turn, None, env.atoms)
+    names = indicators(ctx, lf("(state Cup_1 IsOn) & (On Cup_1 Sink_1)"), "search")
+    ws = sorted(n for n in names if n.startswith("ws|"))
+    assert ws == ["ws|match|+", "ws|on|+IsOn", "ws|tv|+IsOn"]  # no word × On: state only
+    fill = Clause("fill", (Description("cup", "cup"), Description("water", "water")))
+    names = indicators(rank_context(fill, None, env.atoms), lf("!(state Cup_1 Water)"), "search")
+    assert "ws|water|-Water" in names and "ws|match|-" in names and "ws|cup|-Water" in names
+    assert not any(n.startswith("ws|fill|") for n in names)  # never the verb itself
 
 
 def _item(quality: float, *names: str, feat: float = 0.0) -> RankItem:
@@ -154,6 +175,14 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
     without_fill = fit_unseen(lists, 1e-3, exclude="fill")
     assert f"near|{star}" not in without_fill.names  # only the fill list had it
     assert without_fill.meta["lists"] == 1 and without_fill.meta["excluded"] == "fill"
+
+
+def test_families_dropped_by_the_switches() -> None:
+    from envlex.model.ranker_train import _dropped
+
+    assert _dropped(True, True) == ()
+    assert _dropped(False, True) == ("rg",) and _dropped(True, False) == ("ws",)
+    assert _dropped(False, False) == ("rg", "ws")
 
 
 def test_fit_gives_no_weight_to_a_dropped_family() -> None:

@@ -413,7 +413,11 @@ def unseen_rankers(
         folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
     )  # fmt: skip
     l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
-    return {v: fit_unseen(lists, l2, exclude=v, roles=roles).without_verb(v) for v in verbs}
+    words = bool(meta.get("unseen_words", False))
+    return {
+        v: fit_unseen(lists, l2, exclude=v, roles=roles, words=words).without_verb(v)
+        for v in verbs
+    }
 
 
 def _bar(items: Iterable[Any], total: int) -> Iterable[Any]:

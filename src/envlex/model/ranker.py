@@ -17,7 +17,12 @@ indicators of what the candidate does, conditioned on the words of the clause:
   go of an object no description names; a state literal keeps no state name,
   ``+state(d0)``): what the verb does to what the text describes, whatever the verb (by
   default only the unseen-verb ranker weighs it: ``[model] ranker_roles`` and
-  ``ranker_unseen_roles``).
+  ``ranker_unseen_roles``);
+* ``ws`` a word of the clause (a description's words, a relation word, a particle) × a state
+  literal's state name (``water|+Water``), and ``match|+`` when the state name holds one of
+  those words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
+  whatever the verb (by default only the unseen-verb ranker weighs it: ``[model]
+  ranker_words`` and ``ranker_unseen_words``).
 
 The weights are fit (:func:`fit`) to put first the candidates closest to the demonstration
 (Jaccard), over the candidate lists of every training text: the fit texts cross-fitted (each
@@ -29,10 +34,11 @@ with an L2 penalty, maximised by L-BFGS from 0 (deterministic).
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -45,7 +51,9 @@ from envlex.world.environment import ROBOT, Atom, Environment, Literal, category
 from envlex.world.instruction import Clause
 
 #: The indicator families (the prefixes of the indicator names).
-FAMILIES: tuple[str, ...] = ("va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg")
+FAMILIES: tuple[str, ...] = (
+    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws"
+)
 
 #: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
 ANY_VERB = "*"
@@ -61,6 +69,36 @@ class RankContext:
     atoms: frozenset[Atom]
     #: object → its role ``d<k>``: the best object of the clause's k-th description
     described: Mapping[str, str] = field(default_factory=dict)
+    #: the clause's words besides the verb, lower case, sorted (:func:`clause_words`)
+    words: tuple[str, ...] = ()
+
+
+#: Words that say nothing about what changes (left out of :func:`clause_words`).
+_FUNCTION_WORDS = frozenset({"the", "a", "an", "and", "then", "also", "please", "now"})
+
+
+def clause_words(clause: Clause) -> tuple[str, ...]:
+    """The words of a clause besides its verb, lower case, once each, sorted: its
+    descriptions' words, its relation words, its particles and the other words of its text
+    (where a particle such as "on" survives when a parse drops it), function words left out."""
+    words = {w for d in clause.descriptions for w in d.words}
+    words.update(r.word for r in clause.relations)
+    words.update(clause.particles)
+    words.update(re.findall(r"[a-z]+", clause.sentence.lower()))
+    verb = verb_key(clause.verb)
+    return tuple(
+        sorted(
+            w
+            for w in {w.lower() for w in words if w}
+            if w not in _FUNCTION_WORDS and w != clause.verb.lower() and verb_key(w) != verb
+        )
+    )
+
+
+@lru_cache(maxsize=1024)
+def state_words(state: str) -> frozenset[str]:
+    """The words of a state name, lower case (``TapIsOn`` → tap, on; "is" left out)."""
+    return frozenset(w.lower() for w in re.findall(r"[A-Z][a-z]*|[a-z]+|\d+", state)) - {"is"}
 
 
 def rank_context(
@@ -77,6 +115,7 @@ def rank_context(
         tuple(d.head.lower() for d in clause.descriptions),
         atoms,
         dict(described or {}),
+        clause_words(clause),
     )
 
 
@@ -128,6 +167,13 @@ def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
     out.extend(f"rg|{_role(lit, ctx.described)}" for lit in post)
+    for lit in post:
+        if lit.atom.pred != "state":
+            continue
+        state = f"{'+' if lit.positive else '-'}{lit.atom.args[1]}"
+        out.extend(f"ws|{w}|{state}" for w in ctx.words)
+        if state_words(lit.atom.args[1]).intersection(ctx.words):
+            out.append(f"ws|match|{state[0]}")
     return out
 
 

@@ -188,18 +188,24 @@ def hidden_lists(
 
 
 def fit_unseen(
-    lists: Sequence[VerbList], l2: float, exclude: str = "", roles: bool = True
+    lists: Sequence[VerbList],
+    l2: float,
+    exclude: str = "",
+    roles: bool = True,
+    words: bool = True,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
-    role family ``rg``."""
-    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=_dropped(roles))
+    role family ``rg``; ``words``: with the word × state family ``ws``."""
+    drop = _dropped(roles, words)
+    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
 
-def _dropped(roles: bool) -> tuple[str, ...]:
-    """The families a ranker is fit without: the role family unless ``roles``."""
-    return () if roles else ("rg",)
+def _dropped(roles: bool, words: bool) -> tuple[str, ...]:
+    """The families a ranker is fit without: the role family unless ``roles``, the word ×
+    state family unless ``words``."""
+    return tuple(f for f, keep in (("rg", roles), ("ws", words)) if not keep)
 
 
 def _held_out(
@@ -236,12 +242,15 @@ def train_ranker(
     unseen_l2: float | None = 1e-3,
     roles: bool = False,
     unseen_roles: bool = True,
+    words: bool = False,
+    unseen_words: bool = True,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
     """The ranker fit on the lists of every training text (see the module docstring), with
     its unseen-verb ranker fit with ``unseen_l2`` (``None``: none); the role family ``rg``
-    is weighed by the main ranker with ``roles``, by the unseen-verb one with ``unseen_roles``.
+    is weighed by the main ranker with ``roles``, by the unseen-verb one with ``unseen_roles``
+    (the word × state family ``ws`` likewise with ``words`` and ``unseen_words``).
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -258,19 +267,22 @@ def train_ranker(
     made = rank_lists(sources, weights, comp, cfg, jobs, progress)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    ranker = fit([items for g in known for items in g], l2, drop=_dropped(roles))
-    meta = dict(ranker.meta, folds=folds, roles=roles)
+    drop = _dropped(roles, words)
+    ranker = fit([items for g in known for items in g], l2, drop=drop)
+    meta = dict(ranker.meta, folds=folds, roles=roles, words=words)
     if k > 1 and known[0]:
-        meta.update(_held_out(known, l2, _dropped(roles), weights, "held_out"))
+        meta.update(_held_out(known, l2, drop, weights, "held_out"))
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
-        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=_dropped(unseen_roles))
+        drop = _dropped(unseen_roles, unseen_words)
+        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop)
         meta.update(
-            unseen_lists=unseen.meta["lists"], unseen_l2=unseen_l2, unseen_roles=unseen_roles
+            unseen_lists=unseen.meta["lists"],
+            unseen_l2=unseen_l2,
+            unseen_roles=unseen_roles,
+            unseen_words=unseen_words,
         )
         if k > 1 and hidden[0]:
-            meta.update(
-                _held_out(hidden, unseen_l2, _dropped(unseen_roles), weights, "unseen_held_out")
-            )
+            meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out"))
     return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta, unseen)

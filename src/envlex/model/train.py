@@ -68,7 +68,7 @@ STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 5
+MODEL_VERSION = 6
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,9 @@ class TrainConfig:
     # the role indicators (rg) in the main ranker, and in the unseen-verb one
     ranker_roles: bool = False
     ranker_unseen_roles: bool = True
+    # the word × state indicators (ws) in the main ranker, and in the unseen-verb one
+    ranker_words: bool = False
+    ranker_unseen_words: bool = True
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -280,6 +283,7 @@ def train_model(
             folds=tcfg.ranker_folds, l2=tcfg.ranker_l2,
             unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
             roles=tcfg.ranker_roles, unseen_roles=tcfg.ranker_unseen_roles,
+            words=tcfg.ranker_words, unseen_words=tcfg.ranker_unseen_words,
             jobs=train_jobs(), progress=progress,
         )  # fmt: skip
         meta["ranker"] = dict(ranker.meta)
