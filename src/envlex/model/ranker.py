@@ -21,8 +21,8 @@ indicators of what the candidate does, conditioned on the words of the clause:
 * ``ws`` a word of the clause (a description's words, a relation word, a particle) × a state
   literal's state name (``water|+Water``), and ``match|+`` when the state name holds one of
   those words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
-  whatever the verb (by default only the unseen-verb ranker weighs it: ``[model]
-  ranker_words`` and ``ranker_unseen_words``).
+  whatever the verb ("turn on" and "turn off" one verb; ``[model] ranker_words`` and
+  ``ranker_unseen_words`` switch it in either ranker).
 
 The weights are fit (:func:`fit`) to put first the candidates closest to the demonstration
 (Jaccard), over the candidate lists of every training text: the fit texts cross-fitted (each

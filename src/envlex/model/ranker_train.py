@@ -242,7 +242,7 @@ def train_ranker(
     unseen_l2: float | None = 1e-3,
     roles: bool = False,
     unseen_roles: bool = True,
-    words: bool = False,
+    words: bool = True,
     unseen_words: bool = True,
     jobs: int = 1,
     progress: bool = False,

@@ -107,7 +107,7 @@ class TrainConfig:
     ranker_roles: bool = False
     ranker_unseen_roles: bool = True
     # the word × state indicators (ws) in the main ranker, and in the unseen-verb one
-    ranker_words: bool = False
+    ranker_words: bool = True
     ranker_unseen_words: bool = True
 
     @classmethod
