@@ -62,7 +62,8 @@ def test_word_indicators_pair_the_clause_words_with_state_names() -> None:
     ctx = rank_context(turn, None, env.atoms)
     names = indicators(ctx, lf("(state Cup_1 IsOn) & (On Cup_1 Sink_1)"), "search")
     ws = sorted(n for n in names if n.startswith("ws|"))
-    assert ws == ["ws|match|+", "ws|on|+IsOn", "ws|tv|+IsOn"]  # no word × On: state only
+    assert ws == ["ws|match|+", "ws|on|+IsOn", "ws|tv|+IsOn"]  # state literals only
+    assert sorted(n for n in names if n.startswith("wp|")) == ["wp|on|+On", "wp|tv|+On"]
     fill = Clause("fill", (Description("cup", "cup"), Description("water", "water")))
     names = indicators(rank_context(fill, None, env.atoms), lf("!(state Cup_1 Water)"), "search")
     assert "ws|water|-Water" in names and "ws|match|-" in names and "ws|cup|-Water" in names
@@ -180,9 +181,9 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True) == ()
-    assert _dropped(False, True) == ("rg",) and _dropped(True, False) == ("ws",)
-    assert _dropped(False, False) == ("rg", "ws")
+    assert _dropped(True, True, True) == () and _dropped(True, True) == ("wp",)
+    assert _dropped(False, True, True) == ("rg",) and _dropped(True, False, True) == ("ws",)
+    assert _dropped(False, False, False) == ("rg", "ws", "wp")
 
 
 def test_fit_gives_no_weight_to_a_dropped_family() -> None:

@@ -414,8 +414,11 @@ def unseen_rankers(
     )  # fmt: skip
     l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
     words = bool(meta.get("unseen_words", False))
+    predicates = bool(meta.get("word_predicates", False))
     return {
-        v: fit_unseen(lists, l2, exclude=v, roles=roles, words=words).without_verb(v)
+        v: fit_unseen(
+            lists, l2, exclude=v, roles=roles, words=words, predicates=predicates
+        ).without_verb(v)
         for v in verbs
     }
 

@@ -22,7 +22,9 @@ indicators of what the candidate does, conditioned on the words of the clause:
   literal's state name (``water|+Water``), and ``match|+`` when the state name holds one of
   those words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
   whatever the verb ("turn on" and "turn off" one verb; ``[model] ranker_words`` and
-  ``ranker_unseen_words`` switch it in either ranker).
+  ``ranker_unseen_words`` switch it in either ranker);
+* ``wp`` the same words × any other literal's signed predicate (``up|+Grasping``); off by
+  default in both rankers (``[model] ranker_word_predicates``; docs/model.md).
 
 The weights are fit (:func:`fit`) to put first the candidates closest to the demonstration
 (Jaccard), over the candidate lists of every training text: the fit texts cross-fitted (each
@@ -52,7 +54,7 @@ from envlex.world.instruction import Clause
 
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
-    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws"
+    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp"
 )
 
 #: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
@@ -168,12 +170,14 @@ def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
     out.extend(f"rg|{_role(lit, ctx.described)}" for lit in post)
     for lit in post:
+        sign = "+" if lit.positive else "-"
         if lit.atom.pred != "state":
+            out.extend(f"wp|{w}|{sign}{lit.atom.pred}" for w in ctx.words)
             continue
-        state = f"{'+' if lit.positive else '-'}{lit.atom.args[1]}"
+        state = f"{sign}{lit.atom.args[1]}"
         out.extend(f"ws|{w}|{state}" for w in ctx.words)
         if state_words(lit.atom.args[1]).intersection(ctx.words):
-            out.append(f"ws|match|{state[0]}")
+            out.append(f"ws|match|{sign}")
     return out
 
 

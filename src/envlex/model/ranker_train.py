@@ -193,19 +193,22 @@ def fit_unseen(
     exclude: str = "",
     roles: bool = True,
     words: bool = True,
+    predicates: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
-    role family ``rg``; ``words``: with the word × state family ``ws``."""
-    drop = _dropped(roles, words)
+    role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
+    the word × predicate family ``wp``."""
+    drop = _dropped(roles, words, predicates)
     ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
 
-def _dropped(roles: bool, words: bool) -> tuple[str, ...]:
+def _dropped(roles: bool, words: bool, predicates: bool = False) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
-    state family unless ``words``."""
-    return tuple(f for f, keep in (("rg", roles), ("ws", words)) if not keep)
+    state family unless ``words``, the word × predicate family unless ``predicates``."""
+    switches = (("rg", roles), ("ws", words), ("wp", predicates))
+    return tuple(f for f, keep in switches if not keep)
 
 
 def _held_out(
@@ -244,13 +247,15 @@ def train_ranker(
     unseen_roles: bool = True,
     words: bool = True,
     unseen_words: bool = True,
+    word_predicates: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
     """The ranker fit on the lists of every training text (see the module docstring), with
     its unseen-verb ranker fit with ``unseen_l2`` (``None``: none); the role family ``rg``
     is weighed by the main ranker with ``roles``, by the unseen-verb one with ``unseen_roles``
-    (the word × state family ``ws`` likewise with ``words`` and ``unseen_words``).
+    (the word × state family ``ws`` likewise with ``words`` and ``unseen_words``; the word ×
+    predicate family ``wp`` by both with ``word_predicates``).
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -267,15 +272,17 @@ def train_ranker(
     made = rank_lists(sources, weights, comp, cfg, jobs, progress)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    drop = _dropped(roles, words)
+    drop = _dropped(roles, words, word_predicates)
     ranker = fit([items for g in known for items in g], l2, drop=drop)
-    meta = dict(ranker.meta, folds=folds, roles=roles, words=words)
+    meta = dict(
+        ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates
+    )
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out"))
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
-        drop = _dropped(unseen_roles, unseen_words)
+        drop = _dropped(unseen_roles, unseen_words, word_predicates)
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop)
         meta.update(
             unseen_lists=unseen.meta["lists"],

@@ -109,6 +109,8 @@ class TrainConfig:
     # the word × state indicators (ws) in the main ranker, and in the unseen-verb one
     ranker_words: bool = True
     ranker_unseen_words: bool = True
+    # the word × predicate indicators (wp) in both rankers (docs/model.md: not adopted)
+    ranker_word_predicates: bool = False
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -284,6 +286,7 @@ def train_model(
             unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
             roles=tcfg.ranker_roles, unseen_roles=tcfg.ranker_unseen_roles,
             words=tcfg.ranker_words, unseen_words=tcfg.ranker_unseen_words,
+            word_predicates=tcfg.ranker_word_predicates,
             jobs=train_jobs(), progress=progress,
         )  # fmt: skip
         meta["ranker"] = dict(ranker.meta)
