@@ -78,8 +78,7 @@ class TrainConfig:
     iterations: int = 300
     # "auto": the step of STEP_CANDIDATES whose top-ranked candidates are closest (Jaccard) to
     # the demonstrations of held-out tuning texts, in a 2-fold split by text of the tuning
-    # split; a number: that step. The paper's learning rate 0.005/N on the summed objective
-    # is step = 0.005 on the average.
+    # split; a number: that step (the paper's rate 0.005/N on the sum: step = 0.005).
     step: float | str = "auto"
     folds: int = 2
     # "closest", "exact", "soft", "outcome" (see build_instances) or "auto": the mode of
@@ -103,13 +102,12 @@ class TrainConfig:
     # its unseen-verb ranker (lists with each clause's verb hidden) and that one's L2 penalty
     ranker_unseen: bool = True
     ranker_unseen_l2: float = 1e-3  # chosen on the new-verb protocol (docs/model.md)
-    # the role indicators (rg) in the main ranker, and in the unseen-verb one
+    # indicator families in the main ranker and in the unseen-verb one: roles (rg), word ×
+    # state (ws); word × predicate (wp) in both (docs/model.md: tried, not adopted)
     ranker_roles: bool = False
     ranker_unseen_roles: bool = True
-    # the word × state indicators (ws) in the main ranker, and in the unseen-verb one
     ranker_words: bool = True
     ranker_unseen_words: bool = True
-    # the word × predicate indicators (wp) in both rankers (docs/model.md: not adopted)
     ranker_word_predicates: bool = False
 
     @classmethod
@@ -282,12 +280,11 @@ def train_model(
 
         ranker = train_ranker(
             fit_examples, tune_examples, lexicon, stats, full.weights, comp, icfg,
-            folds=tcfg.ranker_folds, l2=tcfg.ranker_l2,
+            folds=tcfg.ranker_folds, l2=tcfg.ranker_l2, jobs=train_jobs(), progress=progress,
             unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
             roles=tcfg.ranker_roles, unseen_roles=tcfg.ranker_unseen_roles,
             words=tcfg.ranker_words, unseen_words=tcfg.ranker_unseen_words,
             word_predicates=tcfg.ranker_word_predicates,
-            jobs=train_jobs(), progress=progress,
         )  # fmt: skip
         meta["ranker"] = dict(ranker.meta)
     return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style, ranker)
