@@ -299,8 +299,10 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
     assert [v for v, _ in one[2]] == [v for v, _ in one[0]]
     hidden_names = {n for _, items in one[2] for it in items for n in it.names}
     assert "vs|*|search" in hidden_names and not any("|lexicon" in n for n in hidden_names)
+    # (hc, pv: a head, the previous verb; ws, wp: a word of the clause, which may be another
+    # clause's verb, such as "microwave", but never its own: tests/test_ranker.py)
     assert not any(n.split("|")[1] in {v for v, _ in one[0]} for n in hidden_names
-                   if not n.startswith(("hc|", "pv|")))  # fmt: skip
+                   if not n.startswith(("hc|", "pv|", "ws|", "wp|")))  # fmt: skip
     # deterministic: the same instances twice
     cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
     a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)
