@@ -21,8 +21,8 @@ indicators of what the candidate does, conditioned on the words of the clause:
 * ``ws`` a word of the clause (a description's words, a relation word, a particle) × a state
   literal's state name (``water|+Water``), and ``match|+`` when the state name holds one of
   those words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
-  whatever the verb ("turn on" and "turn off" one verb; ``[model] ranker_words`` and
-  ``ranker_unseen_words`` switch it in either ranker);
+  whatever the verb (by default only the unseen-verb ranker weighs it: ``[model]
+  ranker_words`` and ``ranker_unseen_words``);
 * ``wp`` the same words × any other literal's signed predicate (``up|+Grasping``); off by
   default in both rankers (``[model] ranker_word_predicates``; docs/model.md).
 

@@ -245,7 +245,7 @@ def train_ranker(
     unseen_l2: float | None = 1e-3,
     roles: bool = False,
     unseen_roles: bool = True,
-    words: bool = True,
+    words: bool = False,
     unseen_words: bool = True,
     word_predicates: bool = False,
     jobs: int = 1,

@@ -106,7 +106,7 @@ class TrainConfig:
     # state (ws); word × predicate (wp) in both (docs/model.md: tried, not adopted)
     ranker_roles: bool = False
     ranker_unseen_roles: bool = True
-    ranker_words: bool = True
+    ranker_words: bool = False
     ranker_unseen_words: bool = True
     ranker_word_predicates: bool = False
 
