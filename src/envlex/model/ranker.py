@@ -18,9 +18,9 @@ indicators of what the candidate does, conditioned on the words of the clause:
   ``+state(d0)``): what the verb does to what the text describes, whatever the verb (by
   default only the unseen-verb ranker weighs it: ``[model] ranker_roles`` and
   ``ranker_unseen_roles``);
-* ``ws`` a word of the clause (a description's words, a relation word, a particle) × a state
-  literal's state name (``water|+Water``), and ``match|+`` when the state name holds one of
-  those words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
+* ``ws`` a word of the clause besides its verb (:func:`clause_words`) × a state literal's
+  state name (``water|+Water``), and ``match|+`` when the state name holds one of those
+  words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
   whatever the verb (by default only the unseen-verb ranker weighs it: ``[model]
   ranker_words`` and ``ranker_unseen_words``);
 * ``wp`` the same words × any other literal's signed predicate (``up|+Grasping``); off by
