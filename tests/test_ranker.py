@@ -193,3 +193,18 @@ def test_fit_gives_no_weight_to_a_dropped_family() -> None:
     dropped = fit(lists, 1e-3, drop=("rg",))
     assert dropped.names == ("near|put",) and dropped.sparse[0] < 0
     assert dropped.score_names(["rg|+In(d0,d1)"], np.zeros(N_FEATURES)) == 0.0
+
+
+def test_scoring_skips_the_families_a_ranker_was_fit_without() -> None:
+    """A ranker fit without ws/wp does not make their names when scoring: the same score."""
+    turn = Clause("turn", (Description("TV", "TV"),), (), ". Turn on the TV")
+    ctx = rank_context(turn, None, kitchen().atoms)
+    form = lf("(state Cup_1 IsOn) & (On Cup_1 Sink_1)")
+    names = tuple(indicators(ctx, form, "search"))
+    lists = [[_item(0.0, "near|turn"), RankItem(np.zeros(N_FEATURES), names, 1.0)]] * 3
+    ranker = fit(lists, 1e-3, drop=("ws", "wp"))
+    assert {"ws", "wp"} <= ranker.skipped and "rg" not in ranker.skipped
+    feats = np.zeros(N_FEATURES)
+    assert ranker.score(ctx, form, "search", feats) == ranker.score_names(names, feats)
+    assert not any(n.startswith(("ws|", "wp|")) for n in indicators(ctx, form, "search",
+                                                                     ranker.skipped))

@@ -146,8 +146,16 @@ def _role(lit: Literal, described: Mapping[str, str]) -> str:
     return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
 
 
-def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
-    """The indicator names of one candidate (a name may repeat: it then counts twice)."""
+#: The families a ranker may be fit without (``[model]`` switches): only they are skipped
+#: when scoring with a ranker that has none of their names.
+OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp"})
+
+
+def indicators(
+    ctx: RankContext, form: LogicalForm, source: str, skip: frozenset[str] = frozenset()
+) -> list[str]:
+    """The indicator names of one candidate (a name may repeat: it then counts twice), but
+    those of the optional families ``skip`` (a ranker without them would weigh them 0)."""
     v = ctx.verb
     body, post = form.entry.body, form.postcondition
     out = [f"vn|{v}|{min(len(post), 5)}", f"vs|{v}|{source}"]
@@ -168,16 +176,26 @@ def indicators(ctx: RankContext, form: LogicalForm, source: str) -> list[str]:
     for o in form.objects:
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
-    out.extend(f"rg|{_role(lit, ctx.described)}" for lit in post)
+    if "rg" not in skip:
+        out.extend(f"rg|{_role(lit, ctx.described)}" for lit in post)
+    if not {"ws", "wp"} <= skip:
+        out.extend(_word_indicators(ctx, post, skip))
+    return out
+
+
+def _word_indicators(ctx: RankContext, post: Iterable[Literal], skip: frozenset[str]) -> list[str]:
+    """The ``ws`` and ``wp`` indicators of a postcondition (those not in ``skip``)."""
+    out: list[str] = []
     for lit in post:
         sign = "+" if lit.positive else "-"
         if lit.atom.pred != "state":
-            out.extend(f"wp|{w}|{sign}{lit.atom.pred}" for w in ctx.words)
-            continue
-        state = f"{sign}{lit.atom.args[1]}"
-        out.extend(f"ws|{w}|{state}" for w in ctx.words)
-        if state_words(lit.atom.args[1]).intersection(ctx.words):
-            out.append(f"ws|match|{sign}")
+            if "wp" not in skip:
+                out.extend(f"wp|{w}|{sign}{lit.atom.pred}" for w in ctx.words)
+        elif "ws" not in skip:
+            state = f"{sign}{lit.atom.args[1]}"
+            out.extend(f"ws|{w}|{state}" for w in ctx.words)
+            if state_words(lit.atom.args[1]).intersection(ctx.words):
+                out.append(f"ws|match|{sign}")
     return out
 
 
@@ -210,6 +228,13 @@ class SparseRanker:
         return {n: i for i, n in enumerate(self.names)}
 
     @cached_property
+    def skipped(self) -> frozenset[str]:
+        """The optional families this ranker has no indicator of (fit without them): not
+        made when it scores."""
+        present = {n.split("|", 1)[0] for n in self.names}
+        return OPTIONAL_FAMILIES - present
+
+    @cached_property
     def verbs(self) -> frozenset[str]:
         """The verbs some verb × literal indicator with a weight names (the verbs it knows)."""
         return frozenset(
@@ -220,7 +245,7 @@ class SparseRanker:
 
     def score(self, ctx: RankContext, form: LogicalForm, source: str, feats: np.ndarray) -> float:
         """The score of a candidate (:meth:`score_names` of its indicators)."""
-        return self.score_names(indicators(ctx, form, source), feats)
+        return self.score_names(indicators(ctx, form, source, self.skipped), feats)
 
     def score_names(self, names: Iterable[str], feats: np.ndarray) -> float:
         """φ·θ_dense + Σ θ_sparse over the indicators ``names`` (unknown ones weigh 0)."""
