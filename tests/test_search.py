@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import numpy as np
 from fakes import NameGrounder
 
 from envlex.semantics.logical_form import LogicalForm, parse_postcondition
-from envlex.semantics.search import candidate_literals, referred_objects, search
-from envlex.world.environment import Environment, ObjectInfo, atom
+from envlex.semantics.search import (
+    PLURAL_LIMIT,
+    candidate_literals,
+    expand_objects,
+    plural,
+    referred_objects,
+    search,
+)
+from envlex.world.environment import Environment, ObjectInfo, atom, category_of
 from envlex.world.instruction import Clause, Description
 
 G, ON = frozenset({"IsGraspable"}), frozenset({"IsPlaceableOn"})
@@ -104,3 +112,59 @@ def test_search_is_deterministic():
 def test_search_without_referred_objects_is_empty():
     res = search(Clause("dance"), None, ENV, NameGrounder(), target_score, "dance")
     assert res.forms == [] and res.explored == 0
+
+
+class _PluralGrounder(NameGrounder):
+    """NameGrounder reading "pillows" as "pillow"."""
+
+    def rho(self, desc: Description, obj: str, env: Environment, ctx: object = None) -> float:
+        head = desc.head.lower().removesuffix("s")
+        return 1.0 if category_of(obj).lower() == head else 0.0
+
+
+HOME = Environment.make(
+    [ObjectInfo("Robot"), ObjectInfo("Shelf_1", ON), ObjectInfo("Sink", ON)]
+    + [ObjectInfo(f"Pillow_{k}", G) for k in range(1, 7)]
+    + [ObjectInfo("SinkKnob", frozenset({"Turnable"})), ObjectInfo("Kettle_1", G)],
+    [atom("On", "Pillow_2", "Shelf_1"), atom("On", "Kettle_1", "Sink")],
+)
+
+
+def test_expanded_search_refers_to_plurals_parts_hosts_and_supports():
+    pillows = Clause("stash", (Description.from_text("pillows"),))
+    assert plural(pillows.descriptions[0]) and not plural(Description.from_text("glass"))
+    # the paper's search: the best object of each description only
+    assert referred_objects(pillows, None, HOME, _PluralGrounder()) == ("Pillow_1",)
+    # expanded: PLURAL_LIMIT pillows in all, and the shelf one of them stands on
+    got = referred_objects(pillows, None, HOME, _PluralGrounder(), expand=True)
+    assert got == ("Pillow_1", "Pillow_2", "Pillow_3", "Pillow_4", "Shelf_1")
+    assert PLURAL_LIMIT == 4
+    # a knob brings its sink (its host); the sink brings its knob (a part) and the kettle's
+    # support is the sink itself; nothing else of the home
+    assert expand_objects({"SinkKnob"}, (), HOME) == {"SinkKnob", "Sink"}
+    assert expand_objects({"Kettle_1"}, (), HOME) == {"Kettle_1", "Sink"}
+    assert expand_objects({"Sink"}, (), HOME) == {"Sink", "SinkKnob"}
+
+
+def test_expanded_search_is_used_for_a_verb_without_entries_only():
+    calls = []
+
+    def spy(*args, **kw):  # noqa: ANN002, ANN003, ANN202
+        calls.append(kw.get("expand"))
+        return search(*args, **kw)
+
+    from envlex.model.inference import Components, InferenceConfig, candidates
+    from envlex.model.stats import FeatureStats
+    from envlex.semantics.lexicon import Lexicon
+    from envlex.semantics.logical_form import LexicalEntry
+
+    lex = Lexicon()
+    grasp = parse_postcondition("(Grasping Robot ?v0)")
+    lex.add(LexicalEntry("grab", grasp, (("?v0", "Pillow_1"),)))
+    comp = Components(_PluralGrounder(), None, None, search=spy)  # type: ignore[arg-type]
+    cfg = InferenceConfig(search_expand=True, grow=False)
+    w = np.zeros(16)
+    for verb in ("grab", "stash"):
+        clause = Clause(verb, (Description.from_text("pillows"),))
+        candidates(clause, None, HOME, None, lex, FeatureStats(), w, comp, cfg)
+    assert calls == [False, True]

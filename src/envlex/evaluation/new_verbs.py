@@ -134,6 +134,8 @@ class Outcome:
     exact: bool
     end: float
     actions: int
+    best_jaccard: float = 0.0  # the closest candidate's: what a perfect ranking could pick
+    candidates: int = 0
 
     @property
     def mapped(self) -> bool:
@@ -162,6 +164,7 @@ def predict_case(
         case.recent,
     )
     chosen, done = first_satisfiable(ranked, case.before, comp, cfg)
+    best = max((jaccard(c.form.postcondition, case.gold) for c in ranked), default=0.0)
     post = chosen.form.postcondition if chosen is not None else frozenset()
     demo_after = comp.simulator.run(case.before, case.actions).env
     end = jaccard(case.before.changed(done.env), case.before.changed(demo_after))
@@ -172,6 +175,8 @@ def predict_case(
         post == case.gold,
         end,
         len(done.actions),
+        best,
+        len(ranked),
     )
 
 
@@ -209,6 +214,8 @@ class NewVerbReport:
                 "exact": mean(float(o.exact) for o in outs),
                 "jaccard": mean(o.jaccard for o in outs),
                 "end": mean(o.end for o in outs),
+                # the ceiling of ranking: a candidate with Jaccard >= 0.5 was in the list
+                "pool_mapped": mean(float(o.best_jaccard >= MAPPED_JACCARD) for o in outs),
                 "sources": dict(sorted(Counter(o.source or "none" for o in outs).items())),
             }
         return out
@@ -358,6 +365,8 @@ def new_verb_report(
     weights = model.weights if variant_weights == "full" else model.weights_no_env
     if ranker and model.ranker is None:
         raise InputError("the dev model has no sparse ranker (retrain it)")
+    if ranker and model.ranker is not None:  # as make_envlex_system searches for a new verb
+        cfg = replace(cfg, search_expand=bool(model.ranker.meta.get("search_expand", False)))
     unseen = None
     if ranker and model.ranker is not None and model.ranker.unseen is not None:
         unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)

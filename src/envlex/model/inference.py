@@ -55,6 +55,10 @@ class InferenceConfig:
     search_beam: int = 200
     search_rounds: int = 3
     search_max_candidates: int = 300  # conjunctions scored per search round (time budget)
+    # the search of a verb without lexicon entries also refers to plural descriptions' other
+    # objects, parts, hosts and supports (semantics.search.expand_objects; the envlex system's
+    # when its ranker was trained so, not the paper's)
+    search_expand: bool = False
     max_entries: int = 40  # most frequent lexicon entries instantiated per verb
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
 
@@ -254,6 +258,7 @@ def candidates(
             max_candidates=cfg.search_max_candidates,
             ctx=gctx,
             states=states,
+            expand=cfg.search_expand and not lexicon.entries(verb),
         )
         explored += int(res.explored)
         pool.extend((lf, "search", 0.0) for lf in res.forms)

@@ -248,6 +248,7 @@ def train_ranker(
     words: bool = False,
     unseen_words: bool = True,
     word_predicates: bool = False,
+    search_expand: bool = True,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -255,7 +256,9 @@ def train_ranker(
     its unseen-verb ranker fit with ``unseen_l2`` (``None``: none); the role family ``rg``
     is weighed by the main ranker with ``roles``, by the unseen-verb one with ``unseen_roles``
     (the word × state family ``ws`` likewise with ``words`` and ``unseen_words``; the word ×
-    predicate family ``wp`` by both with ``word_predicates``).
+    predicate family ``wp`` by both with ``word_predicates``). ``search_expand``: the lists
+    are made with the expanded search for a verb the lexicon lacks (``InferenceConfig``'s
+    ``search_expand``), as the envlex system then searches; the meta records it.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -263,6 +266,7 @@ def train_ranker(
     unseen-verb ranker on that fold's lists with the verbs hidden).
     """
     k = max(1, folds)
+    cfg = replace(cfg, search_expand=search_expand)
     folded = fold_groups(fit_examples, k, hidden=True)  # each fold's lexicon counted once
     sources = known_groups(folded)
     sources.append((list(tune_examples), lexicon, stats, None))
@@ -275,8 +279,9 @@ def train_ranker(
     drop = _dropped(roles, words, word_predicates)
     ranker = fit([items for g in known for items in g], l2, drop=drop)
     meta = dict(
-        ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates
-    )
+        ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
+        search_expand=search_expand,
+    )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out"))
     unseen = None

@@ -68,7 +68,7 @@ STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 6
+MODEL_VERSION = 7
 
 
 @dataclass(frozen=True)
@@ -102,13 +102,13 @@ class TrainConfig:
     # its unseen-verb ranker (lists with each clause's verb hidden) and that one's L2 penalty
     ranker_unseen: bool = True
     ranker_unseen_l2: float = 1e-3  # chosen on the new-verb protocol (docs/model.md)
-    # indicator families in the main ranker and in the unseen-verb one: roles (rg), word ×
-    # state (ws); word × predicate (wp) in both (docs/model.md: tried, not adopted)
+    # indicator families, main / unseen-verb ranker: rg, ws; wp in both (docs/model.md)
     ranker_roles: bool = False
     ranker_unseen_roles: bool = True
     ranker_words: bool = False
     ranker_unseen_words: bool = True
     ranker_word_predicates: bool = False
+    ranker_search_expand: bool = True  # lists and the envlex search: InferenceConfig.search_expand
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -284,7 +284,7 @@ def train_model(
             unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
             roles=tcfg.ranker_roles, unseen_roles=tcfg.ranker_unseen_roles,
             words=tcfg.ranker_words, unseen_words=tcfg.ranker_unseen_words,
-            word_predicates=tcfg.ranker_word_predicates,
+            word_predicates=tcfg.ranker_word_predicates, search_expand=tcfg.ranker_search_expand,
         )  # fmt: skip
         meta["ranker"] = dict(ranker.meta)
     return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style, ranker)

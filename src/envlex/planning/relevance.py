@@ -18,7 +18,7 @@ from __future__ import annotations
 import bisect
 from collections.abc import Iterable
 
-from envlex.world.environment import ROBOT, Environment, Literal
+from envlex.world.environment import ROBOT, Environment, Literal, part_of
 
 #: Affordances of the objects that may be dropped (all of them must be among these).
 PORTABLE: frozenset[str] = frozenset({"IsGraspable", "IsPourable", "IsPlacable"})
@@ -42,7 +42,7 @@ def idle_items(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
     # A host of parts (a remote whose buttons are named after it) keeps its wiring.
     names = sorted(env.names)
     for n in names:
-        if n in candidates and any(_part_of(m, n) for m in _after(names, n)):
+        if n in candidates and any(part_of(m, n) for m in _after(names, n)):
             candidates.discard(n)
     # What a kept object stands on or sits in stays (its support is part of its state).
     supports: dict[str, set[str]] = {}
@@ -59,10 +59,6 @@ def idle_items(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
                 frontier.append(s)
     return frozenset(candidates - keep)
 
-
-def _part_of(part: str, host: str) -> bool:
-    # "Tv_1PowerButton" is a part of "Tv_1"; "Box_10" is not one of "Box_1"
-    return len(part) > len(host) and part.startswith(host) and part[len(host)].isupper()
 
 
 def _after(names: list[str], prefix: str) -> Iterable[str]:

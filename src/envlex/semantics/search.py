@@ -4,7 +4,11 @@ The lexicon cannot help with a verb never seen in training, nor with an environm
 every anchoring. The search builds candidate postconditions from the environment itself:
 
 1. the *referred objects* are the best grounding (argmax of ρ) of every description of the
-   clause ci and of the previous clause ci−1, plus the robot;
+   clause ci and of the previous clause ci−1, plus the robot; with ``expand`` (the envlex
+   system's search for a verb it does not know, not the paper's) also the other objects of
+   a plural description's category, the parts and hosts of the referred objects (the stove's
+   burners, the sink of its knob) and what they stand on or sit in
+   (:func:`expand_objects`);
 2. the *candidate literals* are the fluent atoms over those objects that are false in the
    environment — ``(Near Robot o)``, ``(Grasping Robot o)``, ``(On a b)``, ``(In a b)`` and
    ``(state o S)`` for the state names S an object of o's category can have — and the
@@ -25,6 +29,7 @@ import itertools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from envlex.language.lexical import lemma
 from envlex.protocols import Grounder
 from envlex.semantics.instantiate import Context, Score
 from envlex.semantics.logical_form import (
@@ -35,12 +40,13 @@ from envlex.semantics.logical_form import (
     substitute,
 )
 from envlex.semantics.plausibility import StateTable, literal_plausible, physically_plausible
-from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
-from envlex.world.instruction import Clause
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of, part_of
+from envlex.world.instruction import Clause, Description
 
 __all__ = [
     "SearchResult",
     "candidate_literals",
+    "expand_objects",
     "physically_plausible",
     "referred_objects",
     "search",
@@ -62,15 +68,30 @@ class SearchResult:
         return self.forms[0] if self.forms else None
 
 
+#: Objects of a plural description's category that the expanded search refers to.
+PLURAL_LIMIT = 4
+
+
+def plural(d: Description) -> bool:
+    """Whether a description's head noun is plural ("pillows", "cds"; not "glass")."""
+    w = d.head.lower()
+    if d.anaphor or len(w) < 3:
+        return False
+    return lemma(w) != w or (w.endswith("s") and not w.endswith(("ss", "us", "is")))
+
+
 def referred_objects(
     clause: Clause,
     prev_clause: Clause | None,
     env: Environment,
     grounder: Grounder | None,
     ctx: Context = None,
+    expand: bool = False,
 ) -> tuple[str, ...]:
-    """The argmax-ρ object of every description of ``clause`` and ``prev_clause``, sorted."""
+    """The argmax-ρ object of every description of ``clause`` and ``prev_clause``, sorted;
+    ``expand``: with :func:`expand_objects`'s additions."""
     out: set[str] = set()
+    plurals: list[str] = []
     for c in (clause, prev_clause):
         if c is None:
             continue
@@ -80,7 +101,30 @@ def referred_objects(
                 obj = obj[0] if obj else None
             if obj and obj in env.by_name and obj != ROBOT:
                 out.add(obj)
+                if expand and plural(d):
+                    plurals.append(obj)
+    if expand:
+        out = expand_objects(out, plurals, env)
     return tuple(sorted(out))
+
+
+def expand_objects(objects: Iterable[str], plurals: Iterable[str], env: Environment) -> set[str]:
+    """``objects`` with what a clause refers to without naming it: for each object of
+    ``plurals`` (a plural description's best grounding) the other objects of its category (at
+    most :data:`PLURAL_LIMIT` in all, by name); then the parts and the host of every object
+    (``StoveFire_2`` of ``Stove``, ``Sink`` of ``SinkKnob``); then what any of them stands
+    on or sits in (the robot walks there to take it)."""
+    out = set(objects)
+    names = sorted(o for o in env.by_name if o != ROBOT)
+    for best in sorted(set(plurals)):
+        cat = category_of(best)
+        mates = [o for o in names if o != best and category_of(o) == cat]
+        out.update(mates[: PLURAL_LIMIT - 1])
+    base = tuple(out)
+    out.update(n for n in names if any(part_of(n, o) or part_of(o, n) for o in base))
+    held = frozenset(out)
+    out.update(a.args[1] for a in env.atoms if a.pred in ("On", "In") and a.args[0] in held)
+    return out
 
 
 def state_names_for(obj: str, env: Environment, states: StateTable | None) -> frozenset[str]:
@@ -137,6 +181,7 @@ def search(
     states: StateTable | None = None,
     max_candidates: int = 2000,
     max_atoms: int | None = 4,
+    expand: bool = False,
 ) -> SearchResult:
     """Section 7's search: the ``beam`` best forms found for ``clause`` in ``env``, best first.
 
@@ -144,10 +189,11 @@ def search(
     a category to its state names (see :func:`envlex.semantics.lexicon.state_catalog`);
     ``max_rounds`` caps the conjunction rounds, ``max_candidates`` the conjunctions scored in
     one round (pairs with the best frontier forms first) and ``max_atoms`` their size
-    (``None``: no cap). The caps keep a clause's search well under a second with the model's
+    (``None``: no cap); ``expand`` widens the referred objects (:func:`expand_objects`).
+    The caps keep a clause's search well under a second with the model's
     features; without them a clause naming five objects can score ten thousand forms.
     """
-    objects = referred_objects(clause, prev_clause, env, grounder, ctx)
+    objects = referred_objects(clause, prev_clause, env, grounder, ctx, expand)
     pool: dict[Postcondition, tuple[float, str, LogicalForm]] = {}
 
     def add(post: Postcondition) -> float:

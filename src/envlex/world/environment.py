@@ -129,6 +129,12 @@ def category_of(name: str) -> str:
     return re.sub(r"_\d+", "", name)
 
 
+def part_of(part: str, host: str) -> bool:
+    """Whether ``part`` names a part of ``host`` by VEIL's naming: ``Tv_1PowerButton`` and
+    ``SinkKnob`` are parts of ``Tv_1`` and ``Sink``; ``Box_10`` is not one of ``Box_1``."""
+    return len(part) > len(host) and part.startswith(host) and part[len(host)].isupper()
+
+
 @dataclass(frozen=True, slots=True)
 class ObjectInfo:
     """A physical object (or object part) with its static affordances."""

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from envlex.world.action import Action
-from envlex.world.environment import ROBOT
+from envlex.world.environment import ROBOT, part_of
 from envlex.world.veil import CorpusClause, Example
 
 if TYPE_CHECKING:
@@ -52,15 +52,11 @@ def mapped_objects(clause: CorpusClause) -> frozenset[str]:
     return frozenset(obj for _, obj in clause.arg_mapping)
 
 
-def _part_of(part: str, host: str) -> bool:
-    # "Tv_1PowerButton" and "SinkKnob" are parts of "Tv_1" and "Sink"; "Box_10" is not "Box_1"'s
-    return len(part) > len(host) and part.startswith(host) and part[len(host)].isupper()
-
 
 def touches(action: Action, objects: Iterable[str]) -> bool:
     """Whether ``action`` names one of ``objects`` or a part of one (the Robot aside)."""
     objs = tuple(objects)
-    return any(o == m or _part_of(o, m) for o in action.objects if o != ROBOT for m in objs)
+    return any(o == m or part_of(o, m) for o in action.objects if o != ROBOT for m in objs)
 
 
 def covered(example: Example) -> list[bool]:

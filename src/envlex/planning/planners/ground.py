@@ -235,15 +235,18 @@ def _schemas(domain: CompiledDomain) -> tuple[_Schema, ...]:
         flat: list = []
         flat_effects(s.eff, (), [], flat)
         params = frozenset(v for v, _ in s.params)
-        adds, dels = [], []
+        adds: list[_Eff] = []
+        dels: list[_Eff] = []
         for qvars, conds, atom, value in flat:
+            pred, args = atom
+            eff: Tmpl = (pred, args, False, True)
             if value:
                 qfirst, qsteps = binding_plan(qvars, [t for t in conds if t[2]], params)
-                adds.append((qvars, conds, (*atom, False, True), True, qfirst, qsteps))
+                adds.append((qvars, conds, eff, True, qfirst, qsteps))
             else:
-                gens = [t for t in conds if t[2] or t[3]] + [(*atom, False, True)]
+                gens = [t for t in conds if t[2] or t[3]] + [eff]
                 qfirst, qsteps = binding_plan(qvars, gens, params)
-                dels.append((qvars, conds, (*atom, False, True), False, qfirst, qsteps))
+                dels.append((qvars, conds, eff, False, qfirst, qsteps))
         out.append(
             _Schema(
                 name,
