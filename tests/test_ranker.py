@@ -49,6 +49,27 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     assert families == set(FAMILIES)  # every family, no other
 
 
+def test_derived_roles_name_undescribed_objects_by_their_tie_to_a_described_one() -> None:
+    """With ``derived``, an undescribed object of the role family is a part (``p``), the host
+    (``h``), the support (``s``) or a namesake (``m``) of a described one; else ``o``."""
+    from envlex.world.environment import Environment, ObjectInfo, atom
+
+    env = Environment.make(
+        [ObjectInfo(n) for n in ("Robot", "Stove", "StoveFire_2", "Pillow_1", "Pillow_2")]
+        + [ObjectInfo(n) for n in ("Shelf_1", "Loveseat_1")],
+        [atom("On", "Pillow_1", "Shelf_1")],
+    )
+    described = {"Pillow_1": "d0", "Stove": "d1"}
+    ctx = rank_context(_clause("stash", "pillow", "stove"), None, env.atoms, described, True)
+    post = "(On Pillow_2 StoveFire_2) & !(On Pillow_1 Shelf_1) & (Near Robot Loveseat_1)"
+    names = indicators(ctx, lf(post), "search")
+    assert {"rg|+On(m0,p1)", "rg|-On(d0,s0)", "rg|+Near(R,o)"} <= set(names)
+    knob = rank_context(_clause("turn", "fire"), None, env.atoms, {"StoveFire_2": "d0"}, True)
+    assert "rg|+Near(R,h0)" in indicators(knob, lf("(Near Robot Stove)"), "search")
+    plain = rank_context(_clause("stash", "pillow", "stove"), None, env.atoms, described)
+    assert "rg|+On(o,o)" in indicators(plain, lf(post), "search")  # without: all are ``o``
+
+
 def test_word_indicators_pair_the_clause_words_with_state_names() -> None:
     """ws: each word of the clause but the verb and function words × a state literal's state
     name, and ``match`` when the state name holds one of the words (a particle the parse

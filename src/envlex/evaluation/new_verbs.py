@@ -420,6 +420,7 @@ def unseen_rankers(
     lists = hidden_lists(
         fit_examples, model.weights, comp, cfg,
         folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
+        derived=bool(meta.get("derived_roles", False)),
     )  # fmt: skip
     l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
     words = bool(meta.get("unseen_words", False))

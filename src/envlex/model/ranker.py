@@ -49,7 +49,7 @@ from envlex.language.lexical import verb_key
 from envlex.model.features import N_FEATURES
 from envlex.model.inference import Scored, rank_order
 from envlex.semantics.logical_form import LogicalForm, is_var, substitute
-from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of, part_of
 from envlex.world.instruction import Clause
 
 #: The indicator families (the prefixes of the indicator names).
@@ -73,6 +73,8 @@ class RankContext:
     described: Mapping[str, str] = field(default_factory=dict)
     #: the clause's words besides the verb, lower case, sorted (:func:`clause_words`)
     words: tuple[str, ...] = ()
+    #: roles of undescribed objects by their tie to a described one (:func:`_derived_role`)
+    derived: bool = False
 
 
 #: Words that say nothing about what changes (left out of :func:`clause_words`).
@@ -108,9 +110,11 @@ def rank_context(
     prev_clause: Clause | None,
     atoms: frozenset[Atom],
     described: Mapping[str, str] | None = None,
+    derived: bool = False,
 ) -> RankContext:
     """The :class:`RankContext` of a clause in an environment whose true atoms are ``atoms``
-    (``described``: :func:`envlex.model.inference.described_objects`)."""
+    (``described``: :func:`envlex.model.inference.described_objects`; ``derived``: the role
+    family names an undescribed object by its tie to a described one)."""
     return RankContext(
         verb_key(clause.verb),
         verb_key(prev_clause.verb) if prev_clause is not None else "",
@@ -118,6 +122,7 @@ def rank_context(
         atoms,
         dict(described or {}),
         clause_words(clause),
+        derived,
     )
 
 
@@ -137,13 +142,36 @@ def _categorical(lit: Literal) -> str:
     return _shown(lit, category_of)
 
 
-def _role(lit: Literal, described: Mapping[str, str]) -> str:
+def _role(lit: Literal, ctx: RankContext) -> str:
     """``+Pred(roles)``: Robot as ``R``, a described object as its ``d<k>``, any other as
-    ``o``; a state literal without its state name."""
+    ``o`` (or, with ``ctx.derived``, as :func:`_derived_role` names it); a state literal
+    without its state name."""
     args = lit.atom.args
     n = 1 if lit.atom.pred == "state" else len(args)
-    shown = ["R" if a == ROBOT else described.get(a, "o") for a in args[:n]]
+    shown = [
+        "R" if a == ROBOT else ctx.described.get(a) or _derived_role(a, ctx) for a in args[:n]
+    ]
     return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def _derived_role(obj: str, ctx: RankContext) -> str:
+    """An undescribed object by its tie to the first described object ``d<k>`` it has one
+    with: ``p<k>`` a part of it (the stove's burner), ``h<k>`` its host (the sink of a knob),
+    ``s<k>`` what it stands on or is in now, ``m<k>`` another of its category (the other
+    pillows); else (or without ``ctx.derived``) ``o``."""
+    if not ctx.derived:
+        return "o"
+    for o, role in sorted(ctx.described.items(), key=lambda kv: (kv[1], kv[0])):
+        k = role[1:]
+        if part_of(obj, o):
+            return f"p{k}"
+        if part_of(o, obj):
+            return f"h{k}"
+        if Atom("On", (o, obj)) in ctx.atoms or Atom("In", (o, obj)) in ctx.atoms:
+            return f"s{k}"
+        if category_of(obj) == category_of(o):
+            return f"m{k}"
+    return "o"
 
 
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
@@ -177,7 +205,7 @@ def indicators(
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
     if "rg" not in skip:
-        out.extend(f"rg|{_role(lit, ctx.described)}" for lit in post)
+        out.extend(f"rg|{_role(lit, ctx)}" for lit in post)
     if not {"ws", "wp"} <= skip:
         out.extend(_word_indicators(ctx, post, skip))
     return out
@@ -412,7 +440,8 @@ class Reranker:
         ranked: list[Scored],
         described: Mapping[str, str] | None = None,
     ) -> list[Scored]:
-        ctx = rank_context(clause, prev_clause, env.atoms, described)
+        derived = bool(self.ranker.meta.get("derived_roles", False))
+        ctx = rank_context(clause, prev_clause, env.atoms, described, derived)
         ranker: SparseRanker | None = self.ranker
         if ctx.verb not in self.ranker.verbs:
             new_verb = not any(c.source == "lexicon" for c in ranked)

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -53,6 +53,9 @@ from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
 from envlex.workers import ordered_map
 from envlex.world.veil import Example
+
+if TYPE_CHECKING:
+    from envlex.model.train import TrainConfig
 
 #: What the workers of :func:`rank_lists` need (set before forking, inherited).
 _LISTS: dict[str, Any] = {}
@@ -110,7 +113,10 @@ def _text_lists(task: tuple[int, int]) -> list[VerbList]:
             recent,
         )
         described = described_objects(clause_context(t.clause, t.before, comp, recent))
-        ctx = rank_context(t.clause, prev.clause if prev else None, t.before.atoms, described)
+        derived = bool(_LISTS.get("derived", False))
+        ctx = rank_context(
+            t.clause, prev.clause if prev else None, t.before.atoms, described, derived
+        )
         if sources is not None:
             ctx = replace(ctx, verb=ANY_VERB)
         items = [
@@ -132,11 +138,13 @@ def rank_lists(
     cfg: InferenceConfig,
     jobs: int = 1,
     progress: bool = False,
+    derived: bool = False,
 ) -> list[list[VerbList]]:
     """The lists of each group's texts (in order; the same with any ``jobs``). All groups
-    share one pool of processes, so none waits for another's slowest text."""
+    share one pool of processes, so none waits for another's slowest text. ``derived``: the
+    role family's derived roles (:func:`envlex.model.ranker.rank_context`)."""
     tasks = [(g, k) for g, group in enumerate(groups) for k in range(len(group[0]))]
-    _LISTS.update(groups=groups, weights=weights, comp=comp, cfg=cfg)
+    _LISTS.update(groups=groups, weights=weights, comp=comp, cfg=cfg, derived=derived)
     try:
         done = ordered_map(_text_lists, tasks, jobs)
         parts = list(progress_bar(done, len(tasks), progress, "ranker candidates"))
@@ -179,11 +187,12 @@ def hidden_lists(
     folds: int = 3,
     jobs: int = 1,
     progress: bool = False,
+    derived: bool = False,
 ) -> list[VerbList]:
     """The unseen-verb ranker's lists: every fit clause's candidates as if its verb were new
     (see the module docstring), with its verb, in text order."""
     groups = rank_lists(fold_groups(fit_examples, folds, hidden=True), weights, comp, cfg, jobs,
-                        progress)  # fmt: skip
+                        progress, derived)  # fmt: skip
     return [vl for g in groups for vl in g]
 
 
@@ -231,6 +240,23 @@ def _held_out(
     }
 
 
+def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
+    """:func:`train_ranker`'s keyword options from a :class:`~envlex.model.train.TrainConfig`
+    (its ``ranker_*`` keys)."""
+    return dict(
+        folds=tcfg.ranker_folds,
+        l2=tcfg.ranker_l2,
+        unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
+        roles=tcfg.ranker_roles,
+        unseen_roles=tcfg.ranker_unseen_roles,
+        words=tcfg.ranker_words,
+        unseen_words=tcfg.ranker_unseen_words,
+        word_predicates=tcfg.ranker_word_predicates,
+        search_expand=tcfg.ranker_search_expand,
+        derived_roles=tcfg.ranker_derived_roles,
+    )
+
+
 def train_ranker(
     fit_examples: Sequence[Example],
     tune_examples: Sequence[Example],
@@ -249,6 +275,7 @@ def train_ranker(
     unseen_words: bool = True,
     word_predicates: bool = False,
     search_expand: bool = True,
+    derived_roles: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -258,7 +285,8 @@ def train_ranker(
     (the word × state family ``ws`` likewise with ``words`` and ``unseen_words``; the word ×
     predicate family ``wp`` by both with ``word_predicates``). ``search_expand``: the lists
     are made with the expanded search for a verb the lexicon lacks (``InferenceConfig``'s
-    ``search_expand``), as the envlex system then searches; the meta records it.
+    ``search_expand``), as the envlex system then searches; ``derived_roles``: the role family
+    names an undescribed object by its tie to a described one; the meta records both.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -273,14 +301,14 @@ def train_ranker(
     n_known = len(sources)
     if unseen_l2 is not None:
         sources.extend(folded)
-    made = rank_lists(sources, weights, comp, cfg, jobs, progress)
+    made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
     drop = _dropped(roles, words, word_predicates)
     ranker = fit([items for g in known for items in g], l2, drop=drop)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
-        search_expand=search_expand,
+        search_expand=search_expand, derived_roles=derived_roles,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out"))

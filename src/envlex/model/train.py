@@ -68,7 +68,7 @@ STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 7
+MODEL_VERSION = 8
 
 
 @dataclass(frozen=True)
@@ -109,6 +109,7 @@ class TrainConfig:
     ranker_unseen_words: bool = True
     ranker_word_predicates: bool = False
     ranker_search_expand: bool = True  # lists and the envlex search: InferenceConfig.search_expand
+    ranker_derived_roles: bool = False  # rg: roles of undescribed objects (tried, docs/model.md)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -276,15 +277,11 @@ def train_model(
     style = learn_style(clause_segments(list(fit_examples)))
     ranker = None
     if tcfg.ranker:
-        from envlex.model.ranker_train import train_ranker
+        from envlex.model.ranker_train import ranker_options, train_ranker
 
         ranker = train_ranker(
             fit_examples, tune_examples, lexicon, stats, full.weights, comp, icfg,
-            folds=tcfg.ranker_folds, l2=tcfg.ranker_l2, jobs=train_jobs(), progress=progress,
-            unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
-            roles=tcfg.ranker_roles, unseen_roles=tcfg.ranker_unseen_roles,
-            words=tcfg.ranker_words, unseen_words=tcfg.ranker_unseen_words,
-            word_predicates=tcfg.ranker_word_predicates, search_expand=tcfg.ranker_search_expand,
+            jobs=train_jobs(), progress=progress, **ranker_options(tcfg),
         )  # fmt: skip
         meta["ranker"] = dict(ranker.meta)
     return Model(lexicon, stats, full.weights, no_env.weights, meta, demos, style, ranker)
