@@ -229,3 +229,33 @@ def test_scoring_skips_the_families_a_ranker_was_fit_without() -> None:
     assert ranker.score(ctx, form, "search", feats) == ranker.score_names(names, feats)
     assert not any(n.startswith(("ws|", "wp|")) for n in indicators(ctx, form, "search",
                                                                      ranker.skipped))
+
+
+def test_scores_and_fits_do_not_depend_on_the_order_of_the_indicators() -> None:
+    """Indicators come from sets, whose order varies between runs (string hashing): a score
+    is an exact sum, and the fit sees each candidate's indicators in vocabulary order, so two
+    candidates with the same indicators tie exactly and two runs fit the same weights."""
+    names = ("a|big", "b|one", "c|minus")
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([1e16, 1.0, -1e16]))
+    feats = np.zeros(N_FEATURES)
+    assert ranker.score_names(names, feats) == 1.0  # a plain left-to-right sum gives 0.0
+    assert ranker.score_names(reversed(names), feats) == 1.0
+    rng = np.random.default_rng(3)
+    vocab = [f"va|put|{k}" for k in range(30)]
+
+    def lists(order: int) -> list[list[RankItem]]:
+        out = []
+        for i in range(12):
+            items = []
+            for j in range(4):
+                picked = [vocab[(i * 7 + j * 5 + k * 3) % 30] for k in range(9)]
+                if order:
+                    picked = picked[::-1]
+                items.append(RankItem(rng_feats[i, j], tuple(picked), float(j == i % 4)))
+            out.append(items)
+        return out
+
+    rng_feats = rng.random((12, 4, N_FEATURES))
+    one, other = fit(lists(0), 1e-3), fit(lists(1), 1e-3)
+    assert one.names == other.names
+    assert np.array_equal(one.sparse, other.sparse) and np.array_equal(one.dense, other.dense)

@@ -182,7 +182,8 @@ class ClauseContext:
 
 
 def _mean(xs: Sequence[float]) -> float:
-    return sum(xs) / len(xs) if xs else 0.0
+    # fsum: exact, so the mean does not depend on the order of a set the values came from
+    return math.fsum(xs) / len(xs) if xs else 0.0
 
 
 def _correlation(lf: LogicalForm, cc: ClauseContext) -> tuple[float, float]:

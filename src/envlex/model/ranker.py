@@ -36,6 +36,7 @@ with an L2 penalty, maximised by L-BFGS from 0 (deterministic).
 
 from __future__ import annotations
 
+import math
 import re
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -278,12 +279,11 @@ class SparseRanker:
     def score_names(self, names: Iterable[str], feats: np.ndarray) -> float:
         """φ·θ_dense + Σ θ_sparse over the indicators ``names`` (unknown ones weigh 0)."""
         idx = self.index
-        total = float(feats @ self.dense)
-        for name in names:
-            k = idx.get(name)
-            if k is not None:
-                total += float(self.sparse[k])
-        return total
+        # fsum: exact, so two candidates with the same indicators in another order (they
+        # come from sets, whose order varies between runs) tie exactly, and the tie is broken
+        # by the postcondition's text, not by rounding
+        ks = [k for k in map(idx.get, names) if k is not None]
+        return float(feats @ self.dense) + math.fsum(float(self.sparse[k]) for k in ks)
 
     def without_verb(self, verb: str) -> SparseRanker:
         """The ranker with every indicator that names ``verb`` as a verb set to 0 (for a
@@ -340,7 +340,9 @@ def _design(
     offsets = [0]
     for items in lists:
         for it in items:
-            for name, n in Counter(it.names).items():
+            # columns in vocabulary order: a row's sums then do not depend on the order of
+            # its names (from sets, whose order varies between runs), nor the fit on it
+            for name, n in sorted(Counter(it.names).items()):
                 k = vocab.get(name)
                 if k is not None:
                     cols.append(k)
