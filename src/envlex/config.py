@@ -51,6 +51,7 @@ CACHE_DEFAULTS: Mapping[str, str] = {
     "models": ".cache/model",
     "demo_models": ".cache/model-demo",
     "domain": ".cache/domain",
+    "results": ".cache/results",
 }
 
 

@@ -78,6 +78,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="train the model even when a trained copy is cached",
     )
     p.add_argument(
+        "--no-result-cache",
+        action="store_true",
+        help="run every row even when the result cache ([cache] results) has it from "
+        "identical code, configuration, corpus and package versions",
+    )
+    p.add_argument(
         "--limit",
         type=int,
         metavar="N",
@@ -126,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
             scheduler=getattr(args, "scheduler", None),
             out=args.out,
             model_cache=not args.no_model_cache,
+            result_cache=not getattr(args, "no_result_cache", False),
             limit=args.limit,
             progress=not args.quiet and sys.stderr.isatty(),
             on_start=started,

@@ -67,7 +67,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"
     )
     p.add_argument(
-        "--no-cache", action="store_true", help="retrain the dev model instead of reading it"
+        "--no-cache",
+        action="store_true",
+        help="retrain the dev model and compute the report, even when the model cache and the "
+        "result cache ([cache] results) have them",
     )
     p.add_argument(
         "--jobs",

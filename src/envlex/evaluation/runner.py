@@ -203,9 +203,12 @@ def run_experiment(
     on_system: Callable[[list[SystemResult]], None] | None = None,
     progress: bool = False,
     scheduler: str | None = None,
+    finished: Mapping[str, SystemResult] | None = None,
 ) -> list[SystemResult]:
     """Run every reproduced row on every text; ``on_system`` gets the finished rows (in
     table order) each time one more finishes. Returns all rows in table order.
+
+    ``finished`` holds rows computed before (a result cache's): they are not run again.
 
     ``scheduler`` runs the texts on a Dask cluster (an address, or ``"local"`` for a
     LocalCluster of ``jobs`` workers; :mod:`envlex.evaluation.distributed`) with the same
@@ -213,19 +216,23 @@ def run_experiment(
     rows = tuple(rows)
     by_key = {r.key: r for r in rows}
     done: dict[str, SystemResult] = {r.key: SystemResult(r) for r in rows if not r.reproduced}
-    pending = {r.key for r in rows if r.reproduced}
+    done.update({k: v for k, v in (finished or {}).items() if k in by_key})
+    pending = {r.key for r in rows if r.key not in done}
+    todo = tuple(r for r in rows if r.key in pending)
 
-    def finished() -> list[SystemResult]:
+    def finished_rows() -> list[SystemResult]:
         return [done[r.key] for r in rows if r.key in done]
 
     if on_system and done:
-        on_system(finished())
-    bars = _Bars(rows, len(texts), progress)
+        on_system(finished_rows())
+    bars = _Bars(todo, len(texts), progress)
     try:
-        if scheduler:
+        if not todo:
+            pass
+        elif scheduler:
             _run_cluster(
                 scheduler,
-                rows,
+                todo,
                 by_key,
                 texts,
                 factory,
@@ -234,7 +241,7 @@ def run_experiment(
                 jobs,
                 bars,
                 done,
-                lambda: on_system(finished()) if on_system else None,
+                lambda: on_system(finished_rows()) if on_system else None,
             )
         elif jobs <= 1:
             for row in rows:
@@ -250,10 +257,10 @@ def run_experiment(
                 _, results, delta = _run_texts(row.key, range(len(texts)), bars.update)
                 done[row.key] = SystemResult(row, results, delta)
                 if on_system:
-                    on_system(finished())
+                    on_system(finished_rows())
         else:
             _run_parallel(
-                rows,
+                todo,
                 by_key,
                 texts,
                 factory,
@@ -262,12 +269,12 @@ def run_experiment(
                 jobs,
                 bars,
                 done,
-                lambda: on_system(finished()) if on_system else None,
+                lambda: on_system(finished_rows()) if on_system else None,
             )
     finally:
         bars.close()
         _WORK.clear()
-    return finished()
+    return finished_rows()
 
 
 def _tasks(systems: Mapping[str, System], n: int, jobs: int) -> list[tuple[str, list[int]]]:

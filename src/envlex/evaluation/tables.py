@@ -180,6 +180,14 @@ def table_markdown(results: Sequence[SystemResult], info: Mapping[str, Any]) -> 
     lines += _ubl_notes(results)
     if info.get("wall_seconds") is not None:
         lines += ["", f"Wall time: {info['wall_seconds']:.0f} s with --jobs {info.get('jobs', 1)}."]
+    reused = [r.row.label for r in results if r.row.key in set(info.get("reused") or ())]
+    if reused:
+        lines += [
+            "",
+            f"Reused from the result cache (computed before from identical code, configuration, "
+            f"corpus and package versions; their seconds are that run's): {'; '.join(reused)}. "
+            "`envlex eval --no-result-cache` runs them again.",
+        ]
     return "\n".join(lines) + "\n"
 
 

@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.corpus_setup import CorpusSetup
-from envlex.evaluation.rows import select_rows
+from envlex.evaluation.result_cache import ResultCache, result_key
+from envlex.evaluation.rows import Row, select_rows
 from envlex.evaluation.runner import SystemResult, run_experiment
 from envlex.evaluation.tables import ResultWriter, new_clause_report, versions
 from envlex.pipeline.core import Pipeline
@@ -49,6 +50,7 @@ def evaluate(
     scheduler: str | None = None,
     out: str | Path = "results",
     model_cache: bool = True,
+    result_cache: bool = True,
     limit: int | None = None,
     progress: bool = False,
     on_start: Callable[[Path], None] | None = None,
@@ -56,6 +58,9 @@ def evaluate(
     """Run the selected rows on the corpus and write the results directory.
 
     ``scheduler`` runs the texts on a Dask cluster (see ``run_experiment``).
+    ``result_cache`` reuses a row computed before from identical code, configuration, corpus
+    and package versions (``[cache] results``, :mod:`envlex.evaluation.result_cache`);
+    ``run.json`` lists the reused rows under ``reused``.
     ``on_start`` gets the directory as soon as it exists. On Ctrl-C the finished systems
     stay written (with ``interrupted`` in ``run.json``) and the interrupt propagates.
     """
@@ -91,18 +96,43 @@ def evaluate(
         "versions": versions(),
         "cpus": cpus(),
     }
+    cache = ResultCache(cache_dir(pipe.config, "results") if result_cache else None)
+    context = {
+        "configuration": pipe.config,
+        "planner": pipe.planner.name,
+        "corpus": info["corpus"]["digest"],
+        "versions": info["versions"],
+        "test_ids": list(setup.test_ids),
+    }
+
+    def key_of(row: Row) -> str:
+        return result_key(context, row=asdict(row))
+
+    reused: dict[str, SystemResult] = {}
+    for r in rows:
+        hit = cache.get(key_of(r)) if r.reproduced else None
+        if isinstance(hit, SystemResult) and hit.row == r:
+            reused[r.key] = hit
+    info["reused"] = list(reused)  # in table order
+    todo = [r for r in rows if r.reproduced and r.key not in reused]
+    stored = set(reused)
     if on_start:
         on_start(writer.dir)
     t0 = time.perf_counter()
-    setup.prepare(rows)
+    if todo:  # every row reused: nothing to train or load
+        setup.prepare(todo)
     info["training_seconds"] = round(time.perf_counter() - t0, 2)
     info["training"] = dict(setup.timings)
-    texts = setup.texts({r.parser for r in rows if r.reproduced})
+    texts = setup.texts({r.parser for r in todo}) if todo else []
 
     last: list[SystemResult] = []
 
     def on_system(results: list[SystemResult]) -> None:
         last[:] = results
+        for res in results:
+            if res.row.reproduced and res.row.key not in stored:
+                stored.add(res.row.key)  # kept as soon as it is finished
+                cache.put(key_of(res.row), res)
         full = next((r for r in results if r.row.key == "full"), None)
         if full is not None and "report" not in info:
             info["report"] = new_clause_report(
@@ -122,6 +152,7 @@ def evaluate(
             stats=setup.planner_stats,
             on_system=on_system,
             progress=progress,
+            finished=reused,
         )
     except KeyboardInterrupt:
         info["interrupted"] = True

@@ -1,7 +1,9 @@
 """The new-verb protocol (``envlex new-verbs``) on one pipeline's planner and simulator.
 
 Each verb with enough aligned clauses in the dev split's fit part is hidden in turn and its
-dev clauses predicted (see :mod:`envlex.evaluation.new_verbs`); training texts only.
+dev clauses predicted (see :mod:`envlex.evaluation.new_verbs`); training texts only. A
+report computed before from identical code, configuration, corpus and package versions is
+read from the result cache (:mod:`envlex.evaluation.result_cache`).
 """
 
 from __future__ import annotations
@@ -11,9 +13,12 @@ from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
+from envlex.evaluation.result_cache import ResultCache, result_key
+from envlex.evaluation.tables import versions
 from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.inference import Components
 from envlex.pipeline.core import Pipeline
+from envlex.world.corpus_check import corpus_digest
 from envlex.world.veil import Corpus
 
 
@@ -32,10 +37,30 @@ def new_verbs(
     ranker: bool = False,
 ) -> NewVerbReport:
     """The new-verb report of the dev model (trained or read from the model cache);
-    ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``."""
+    ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``. ``cache`` false retrains the
+    dev model and computes the report even when the result cache has it."""
     pipe = Pipeline.from_config(config, planner=planner)
     if backoff_penalty is None:
         backoff_penalty = EnvlexParts.from_config(pipe.config.get("envlex")).backoff_penalty
+    results = ResultCache(cache_dir(pipe.config, "results") if cache else None)
+    key = result_key(
+        {
+            "configuration": pipe.config,
+            "planner": pipe.planner.name,
+            "corpus": corpus_digest(corpus.root),
+            "versions": versions(),
+        },
+        report="new-verbs",
+        min_clauses=min_clauses,
+        variant=variant,
+        backoff=backoff,
+        backoff_penalty=backoff_penalty,
+        ranker=ranker,
+    )
+    found = results.get(key)
+    if isinstance(found, NewVerbReport):
+        found.meta["reused"] = True  # its seconds are those of the run that computed it
+        return found
     start = time.perf_counter()
     report = new_verb_report(
         corpus,
@@ -51,4 +76,5 @@ def new_verbs(
         ranker=ranker,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
+    results.put(key, report)
     return report
