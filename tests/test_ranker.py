@@ -202,9 +202,31 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True, True) == () and _dropped(True, True) == ("wp",)
-    assert _dropped(False, True, True) == ("rg",) and _dropped(True, False, True) == ("ws",)
-    assert _dropped(False, False, False) == ("rg", "ws", "wp")
+    assert _dropped(True, True, True, True) == () and _dropped(True, True) == ("wp", "lx")
+    assert _dropped(False, True, True, True) == ("rg",)
+    assert _dropped(True, False, True, True) == ("ws",)
+    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx")
+
+
+def test_verb_class_indicators_pair_the_verbs_wordnet_class_with_role_literals() -> None:
+    """lx: the lexicographer file of the verb's first WordNet sense × each role literal, the
+    same for a verb no training text uses as for a known verb of its kind; none for a verb
+    WordNet lacks."""
+    from envlex.model.ranker import verb_classes
+
+    assert verb_classes("grab") == ("verb.contact",) and verb_classes("xyzzy") == ()
+    env = kitchen()
+    form = lf("(On Cup_1 Sink_1)")
+    snatch = rank_context(_clause("snatch", "cup"), None, env.atoms, {"Cup_1": "d0"})
+    grab = rank_context(_clause("grab", "cup"), None, env.atoms, {"Cup_1": "d0"})
+    names = indicators(snatch, form, "search")
+    assert snatch.classes == ("verb.contact",) and "lx|verb.contact|+On(d0,o)" in names
+    lx = [n for n in names if n.startswith("lx|")]
+    assert lx == [n for n in indicators(grab, form, "search") if n.startswith("lx|")]
+    skipped = indicators(snatch, form, "search", frozenset({"lx"}))
+    assert not any(n.startswith("lx|") for n in skipped)
+    odd = rank_context(_clause("xyzzy", "cup"), None, env.atoms)
+    assert not any(n.startswith("lx|") for n in indicators(odd, form, "search"))
 
 
 def test_fit_gives_no_weight_to_a_dropped_family() -> None:

@@ -425,9 +425,11 @@ def unseen_rankers(
     l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
     words = bool(meta.get("unseen_words", False))
     predicates = bool(meta.get("word_predicates", False))
+    classes = bool(meta.get("unseen_classes", False))
     return {
         v: fit_unseen(
-            lists, l2, exclude=v, roles=roles, words=words, predicates=predicates
+            lists, l2, exclude=v, roles=roles, words=words, predicates=predicates,
+            classes=classes,
         ).without_verb(v)
         for v in verbs
     }

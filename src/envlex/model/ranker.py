@@ -24,7 +24,12 @@ indicators of what the candidate does, conditioned on the words of the clause:
   whatever the verb (by default only the unseen-verb ranker weighs it: ``[model]
   ranker_words`` and ``ranker_unseen_words``);
 * ``wp`` the same words × any other literal's signed predicate (``up|+Grasping``); off by
-  default in both rankers (``[model] ranker_word_predicates``; docs/model.md).
+  default in both rankers (``[model] ranker_word_predicates``; docs/model.md);
+* ``lx`` the verb's WordNet class (the lexicographer file of its most frequent sense,
+  :func:`verb_classes`) × a role literal (``verb.contact|+Grasping(R,d0)``): what verbs of
+  the verb's kind do to what the text describes, which a verb no training text uses shares
+  with the known verbs of its kind (only the unseen-verb ranker can weigh it: ``[model]
+  ranker_unseen_classes``).
 
 The weights are fit (:func:`fit`) to put first the candidates closest to the demonstration
 (Jaccard), over the candidate lists of every training text: the fit texts cross-fitted (each
@@ -46,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from envlex.language.lexical import verb_key
+from envlex.language.lexical import synsets, verb_key
 from envlex.model.features import N_FEATURES
 from envlex.model.inference import Scored, rank_order
 from envlex.semantics.logical_form import LogicalForm, is_var, substitute
@@ -55,7 +60,7 @@ from envlex.world.instruction import Clause
 
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
-    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp"
+    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx"
 )
 
 #: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
@@ -76,6 +81,8 @@ class RankContext:
     words: tuple[str, ...] = ()
     #: roles of undescribed objects by their tie to a described one (:func:`_derived_role`)
     derived: bool = False
+    #: the clause verb's WordNet classes (:func:`verb_classes`)
+    classes: tuple[str, ...] = ()
 
 
 #: Words that say nothing about what changes (left out of :func:`clause_words`).
@@ -98,6 +105,14 @@ def clause_words(clause: Clause) -> tuple[str, ...]:
             if w not in _FUNCTION_WORDS and w != clause.verb.lower() and verb_key(w) != verb
         )
     )
+
+
+@lru_cache(maxsize=4096)
+def verb_classes(verb: str) -> tuple[str, ...]:
+    """The lexicographer file of the verb's most frequent WordNet sense (``grab`` →
+    ``verb.contact``), or none when WordNet lacks the verb."""
+    found = synsets(verb, "v")
+    return (found[0].lexname(),) if found else ()
 
 
 @lru_cache(maxsize=1024)
@@ -124,6 +139,7 @@ def rank_context(
         dict(described or {}),
         clause_words(clause),
         derived,
+        verb_classes(verb_key(clause.verb)),
     )
 
 
@@ -177,7 +193,7 @@ def _derived_role(obj: str, ctx: RankContext) -> str:
 
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
 #: when scoring with a ranker that has none of their names.
-OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp"})
+OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx"})
 
 
 def indicators(
@@ -207,6 +223,9 @@ def indicators(
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
     if "rg" not in skip:
         out.extend(f"rg|{_role(lit, ctx)}" for lit in post)
+    if "lx" not in skip and ctx.classes:
+        roles = [_role(lit, ctx) for lit in post]
+        out.extend(f"lx|{c}|{r}" for c in ctx.classes for r in roles)
     if not {"ws", "wp"} <= skip:
         out.extend(_word_indicators(ctx, post, skip))
     return out

@@ -203,20 +203,24 @@ def fit_unseen(
     roles: bool = True,
     words: bool = True,
     predicates: bool = False,
+    classes: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
-    the word × predicate family ``wp``."""
-    drop = _dropped(roles, words, predicates)
+    the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``."""
+    drop = _dropped(roles, words, predicates, classes)
     ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
 
-def _dropped(roles: bool, words: bool, predicates: bool = False) -> tuple[str, ...]:
+def _dropped(
+    roles: bool, words: bool, predicates: bool = False, classes: bool = False
+) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
-    state family unless ``words``, the word × predicate family unless ``predicates``."""
-    switches = (("rg", roles), ("ws", words), ("wp", predicates))
+    state family unless ``words``, the word × predicate family unless ``predicates``, the
+    verb-class family unless ``classes`` (only ever the unseen-verb ranker's)."""
+    switches = (("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes))
     return tuple(f for f, keep in switches if not keep)
 
 
@@ -254,6 +258,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         word_predicates=tcfg.ranker_word_predicates,
         search_expand=tcfg.ranker_search_expand,
         derived_roles=tcfg.ranker_derived_roles,
+        unseen_classes=tcfg.ranker_unseen_classes,
     )
 
 
@@ -276,6 +281,7 @@ def train_ranker(
     word_predicates: bool = False,
     search_expand: bool = True,
     derived_roles: bool = False,
+    unseen_classes: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -286,7 +292,8 @@ def train_ranker(
     predicate family ``wp`` by both with ``word_predicates``). ``search_expand``: the lists
     are made with the expanded search for a verb the lexicon lacks (``InferenceConfig``'s
     ``search_expand``), as the envlex system then searches; ``derived_roles``: the role family
-    names an undescribed object by its tie to a described one; the meta records both.
+    names an undescribed object by its tie to a described one; the meta records both;
+    ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -315,13 +322,14 @@ def train_ranker(
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
-        drop = _dropped(unseen_roles, unseen_words, word_predicates)
+        drop = _dropped(unseen_roles, unseen_words, word_predicates, unseen_classes)
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop)
         meta.update(
             unseen_lists=unseen.meta["lists"],
             unseen_l2=unseen_l2,
             unseen_roles=unseen_roles,
             unseen_words=unseen_words,
+            unseen_classes=unseen_classes,
         )
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out"))
