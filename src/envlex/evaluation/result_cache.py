@@ -6,9 +6,10 @@ configuration, the corpus digest, the package versions and the caller's own key 
 its parser, the test ids, ...). Any edit to the code or the configuration computes the result
 again, so a reused result is the one a fresh run would give (the runs are deterministic);
 what it saves is the repetition of a run whose inputs did not change, and an interrupted
-``make eval`` resumes at the first row it had not finished.
+``make eval`` runs again only the rows it had not finished.
 
-Entries are pickles, written atomically; an unreadable entry counts as a miss.
+Entries are pickles, written atomically; an unreadable entry counts as a miss. Reading a
+pickle runs code it names, so the directory is to be shared only as the code itself is.
 """
 
 from __future__ import annotations
