@@ -366,7 +366,7 @@ def new_verb_report(
     if ranker and model.ranker is None:
         raise InputError("the dev model has no sparse ranker (retrain it)")
     if ranker and model.ranker is not None:  # as make_envlex_system searches for a new verb
-        cfg = replace(cfg, search_expand=bool(model.ranker.meta.get("search_expand", False)))
+        cfg = replace(cfg, search_expand=model.ranker.search_expand)
     unseen = None
     if ranker and model.ranker is not None and model.ranker.unseen is not None:
         unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)
@@ -420,7 +420,7 @@ def unseen_rankers(
     lists = hidden_lists(
         fit_examples, model.weights, comp, cfg,
         folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
-        derived=bool(meta.get("derived_roles", False)),
+        derived=model.ranker.derived_roles,
     )  # fmt: skip
     l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
     words = bool(meta.get("unseen_words", False))

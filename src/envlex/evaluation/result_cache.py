@@ -26,6 +26,7 @@ from typing import Any
 
 import envlex
 from envlex.config import PROJECT_ROOT
+from envlex.evaluation.tables import versions
 
 #: Bumped when the layout of a stored entry changes.
 FORMAT = 1
@@ -68,6 +69,17 @@ def code_digest() -> str:
     )
 
 
+def run_context(config: Mapping[str, Any], planner: str, corpus_digest: str) -> dict[str, Any]:
+    """What every result of a run depends on besides the code and its own key: the
+    configuration, the planner's name, the corpus digest and the package versions."""
+    return {
+        "configuration": config,
+        "planner": planner,
+        "corpus": corpus_digest,
+        "versions": versions(),
+    }
+
+
 def result_key(context: Mapping[str, Any], **parts: Any) -> str:
     """The cache key of one result: sha256 of the code digest, ``context`` and ``parts``
     (JSON with sorted keys; values that are not JSON are written with ``str``)."""
@@ -92,9 +104,7 @@ class ResultCache:
         try:
             with path.open("rb") as fh:
                 value = pickle.load(fh)
-        except FileNotFoundError:
-            value = None
-        except Exception:  # a truncated or foreign file: compute the result again
+        except Exception:  # missing, truncated or foreign: compute the result again
             value = None
         if value is None:
             self.misses += 1

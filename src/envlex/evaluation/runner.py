@@ -217,19 +217,18 @@ def run_experiment(
     by_key = {r.key: r for r in rows}
     done: dict[str, SystemResult] = {r.key: SystemResult(r) for r in rows if not r.reproduced}
     done.update({k: v for k, v in (finished or {}).items() if k in by_key})
-    pending = {r.key for r in rows if r.key not in done}
-    todo = tuple(r for r in rows if r.key in pending)
+    todo = tuple(r for r in rows if r.key not in done)
 
     def finished_rows() -> list[SystemResult]:
         return [done[r.key] for r in rows if r.key in done]
 
     if on_system and done:
         on_system(finished_rows())
+    if not todo:
+        return finished_rows()
     bars = _Bars(todo, len(texts), progress)
     try:
-        if not todo:
-            pass
-        elif scheduler:
+        if scheduler:
             _run_cluster(
                 scheduler,
                 todo,
@@ -244,9 +243,7 @@ def run_experiment(
                 lambda: on_system(finished_rows()) if on_system else None,
             )
         elif jobs <= 1:
-            for row in rows:
-                if row.key not in pending:
-                    continue
+            for row in todo:
                 _WORK.update(
                     systems={row.key: factory(row)},
                     texts=texts,

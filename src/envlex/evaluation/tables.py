@@ -180,7 +180,8 @@ def table_markdown(results: Sequence[SystemResult], info: Mapping[str, Any]) -> 
     lines += _ubl_notes(results)
     if info.get("wall_seconds") is not None:
         lines += ["", f"Wall time: {info['wall_seconds']:.0f} s with --jobs {info.get('jobs', 1)}."]
-    reused = [r.row.label for r in results if r.row.key in set(info.get("reused") or ())]
+    keys = set(info.get("reused") or ())
+    reused = [r.row.label for r in results if r.row.key in keys]
     if reused:
         lines += [
             "",

@@ -155,8 +155,7 @@ def make_envlex_system(
             raise InputError("the model has no sparse ranker (retrain it)")
         system.comp.rerank = Reranker(model.ranker)
         # a new verb's search as the ranker's unseen-verb lists were made
-        expand = bool(model.ranker.meta.get("search_expand", False))
-        system.config = replace(system.config, search_expand=expand)
+        system.config = replace(system.config, search_expand=model.ranker.search_expand)
     if chosen.backoff:
         system.comp.extra_entries = BackoffEntries(
             VerbBackoff(system.lexicon), chosen.backoff_penalty

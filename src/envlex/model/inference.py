@@ -188,6 +188,7 @@ def candidates(
     Candidates with the same ground postcondition merge (the higher score is kept).
     """
     verb = verb_of(clause)
+    entries = lexicon.entries(verb)
     cc = clause_context(clause, env, comp, recent)
     gctx = cc.gctx
     states = stats.states or None
@@ -223,7 +224,7 @@ def candidates(
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
         shared: ValidMemo = {}  # valid mappings per body, for this clause's environment
-        own = [(e, "lexicon", 0.0) for e in lexicon.entries(verb)[: cfg.max_entries]]
+        own = [(e, "lexicon", 0.0) for e in entries[: cfg.max_entries]]
         if not own and comp.extra_entries is not None:
             own = [(e, "backoff", off) for e, off in comp.extra_entries(clause)]
         for entry, source, offset in own:
@@ -258,7 +259,7 @@ def candidates(
             max_candidates=cfg.search_max_candidates,
             ctx=gctx,
             states=states,
-            expand=cfg.search_expand and not lexicon.entries(verb),
+            expand=cfg.search_expand and not entries,
         )
         explored += int(res.explored)
         pool.extend((lf, "search", 0.0) for lf in res.forms)

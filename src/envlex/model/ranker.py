@@ -291,6 +291,17 @@ class SparseRanker:
             if n.startswith("va|") and w != 0.0
         )
 
+    @property
+    def search_expand(self) -> bool:
+        """Whether its lists were made with the expanded search for a verb the lexicon lacks
+        (the envlex system then searches so)."""
+        return bool(self.meta.get("search_expand", False))
+
+    @property
+    def derived_roles(self) -> bool:
+        """Whether its role family names undescribed objects by their tie to described ones."""
+        return bool(self.meta.get("derived_roles", False))
+
     def score(self, ctx: RankContext, form: LogicalForm, source: str, feats: np.ndarray) -> float:
         """The score of a candidate (:meth:`score_names` of its indicators)."""
         return self.score_names(indicators(ctx, form, source, self.skipped), feats)
@@ -461,8 +472,7 @@ class Reranker:
         ranked: list[Scored],
         described: Mapping[str, str] | None = None,
     ) -> list[Scored]:
-        derived = bool(self.ranker.meta.get("derived_roles", False))
-        ctx = rank_context(clause, prev_clause, env.atoms, described, derived)
+        ctx = rank_context(clause, prev_clause, env.atoms, described, self.ranker.derived_roles)
         ranker: SparseRanker | None = self.ranker
         if ctx.verb not in self.ranker.verbs:
             new_verb = not any(c.source == "lexicon" for c in ranked)

@@ -17,7 +17,7 @@ from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.corpus_setup import CorpusSetup
-from envlex.evaluation.result_cache import ResultCache, result_key
+from envlex.evaluation.result_cache import ResultCache, result_key, run_context
 from envlex.evaluation.rows import Row, select_rows
 from envlex.evaluation.runner import SystemResult, run_experiment
 from envlex.evaluation.tables import ResultWriter, new_clause_report, versions
@@ -97,16 +97,10 @@ def evaluate(
         "cpus": cpus(),
     }
     cache = ResultCache(cache_dir(pipe.config, "results") if result_cache else None)
-    context = {
-        "configuration": pipe.config,
-        "planner": pipe.planner.name,
-        "corpus": info["corpus"]["digest"],
-        "versions": info["versions"],
-        "test_ids": list(setup.test_ids),
-    }
+    context = run_context(pipe.config, pipe.planner.name, info["corpus"]["digest"])
 
     def key_of(row: Row) -> str:
-        return result_key(context, row=asdict(row))
+        return result_key(context, row=asdict(row), test_ids=list(setup.test_ids))
 
     reused: dict[str, SystemResult] = {}
     for r in rows:

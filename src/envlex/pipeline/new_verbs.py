@@ -13,8 +13,7 @@ from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
-from envlex.evaluation.result_cache import ResultCache, result_key
-from envlex.evaluation.tables import versions
+from envlex.evaluation.result_cache import ResultCache, result_key, run_context
 from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.inference import Components
 from envlex.pipeline.core import Pipeline
@@ -44,12 +43,7 @@ def new_verbs(
         backoff_penalty = EnvlexParts.from_config(pipe.config.get("envlex")).backoff_penalty
     results = ResultCache(cache_dir(pipe.config, "results") if cache else None)
     key = result_key(
-        {
-            "configuration": pipe.config,
-            "planner": pipe.planner.name,
-            "corpus": corpus_digest(corpus.root),
-            "versions": versions(),
-        },
+        run_context(pipe.config, pipe.planner.name, corpus_digest(corpus.root)),
         report="new-verbs",
         min_clauses=min_clauses,
         variant=variant,

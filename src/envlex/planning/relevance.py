@@ -60,7 +60,6 @@ def idle_items(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
     return frozenset(candidates - keep)
 
 
-
 def _after(names: list[str], prefix: str) -> Iterable[str]:
     # the names sharing ``prefix`` follow it directly in sorted order
     i = bisect.bisect_right(names, prefix)

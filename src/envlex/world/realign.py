@@ -52,7 +52,6 @@ def mapped_objects(clause: CorpusClause) -> frozenset[str]:
     return frozenset(obj for _, obj in clause.arg_mapping)
 
 
-
 def touches(action: Action, objects: Iterable[str]) -> bool:
     """Whether ``action`` names one of ``objects`` or a part of one (the Robot aside)."""
     objs = tuple(objects)
