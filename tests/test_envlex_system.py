@@ -100,8 +100,7 @@ def test_backoff_entries_are_candidates_only_for_a_verb_without_entries() -> Non
 def test_backoff_entries_take_a_penalty_by_their_relatedness() -> None:
     """A borrowed entry scores ``penalty × (1 − relatedness)`` less; the entry itself is the
     known verb's, tagged with where it came from."""
-    from envlex.model.envlex_system import BackoffEntries
-    from envlex.semantics.backoff import VerbBackoff
+    from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 
     lexicon = Lexicon()
     put = LexicalEntry.from_postcondition("put", parse_postcondition("(On Cup_1 Table_1)"))

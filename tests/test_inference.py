@@ -303,6 +303,15 @@ def test_training_on_a_few_corpus_texts(corpus) -> None:  # noqa: ANN001
     # clause's verb, such as "microwave", but never its own: tests/test_ranker.py)
     assert not any(n.split("|")[1] in {v for v, _ in one[0]} for n in hidden_names
                    if not n.startswith(("hc|", "pv|", "ws|", "wp|")))  # fmt: skip
+    # with back-off (``ranker_unseen_backoff``): a hidden verb also borrows the entries of
+    # its nearest known verbs, and only the hidden lists change
+    borrowed = rank_lists(groups, model.weights, comp, cfg_r, backoff=True)
+    assert [(it.names, it.quality) for _, a in borrowed[0] for it in a] == [
+        (it.names, it.quality) for _, a in one[0] for it in a
+    ]
+    borrowed_names = {n for _, items in borrowed[2] for it in items for n in it.names}
+    assert "vs|*|backoff" in borrowed_names and "vs|*|backoff" not in hidden_names
+    assert not any("|lexicon" in n for n in borrowed_names)
     # deterministic: the same instances twice
     cfg_i = InferenceConfig(search_rounds=1, search_max_candidates=200)
     a, _ = build_instances(tune, model.lexicon, model.stats, comp, cfg_i)

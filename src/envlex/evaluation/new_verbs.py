@@ -276,8 +276,7 @@ def run_protocol(
     verb's clauses, :func:`unseen_rankers`). ``jobs > 1`` shares the cases among that many
     forked processes; the report is the same as with one (cases are independent: the
     lexicon does not grow here)."""
-    from envlex.model.envlex_system import BackoffEntries
-    from envlex.semantics.backoff import VerbBackoff
+    from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 
     cfg = replace(cfg, grow=False)
     hidden = {v: hide_verb(lexicon, stats, fit_examples, v) for v in verbs}
@@ -420,7 +419,7 @@ def unseen_rankers(
     lists = hidden_lists(
         fit_examples, model.weights, comp, cfg,
         folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
-        derived=model.ranker.derived_roles,
+        derived=model.ranker.derived_roles, backoff=bool(meta.get("unseen_backoff", False)),
     )  # fmt: skip
     l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
     words = bool(meta.get("unseen_words", False))

@@ -28,7 +28,7 @@ the candidates.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -48,10 +48,9 @@ from envlex.planning.realize import DemonstrationIndex, How, realize
 from envlex.planning.shaping import LEARNED_STYLE
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution
 from envlex.protocols import Grounder, Planner, Simulator
-from envlex.semantics.backoff import VerbBackoff
-from envlex.semantics.logical_form import LexicalEntry, LogicalForm
+from envlex.semantics.backoff import BackoffEntries, VerbBackoff
+from envlex.semantics.logical_form import LogicalForm
 from envlex.world.environment import Environment
-from envlex.world.instruction import Clause
 
 __all__ = [
     "ABLATIONS",
@@ -106,19 +105,6 @@ class Realizer:
             final=r.final,
             message=r.describe(),
         )
-
-
-@dataclass(frozen=True)
-class BackoffEntries:
-    """``Components.extra_entries``: the back-off entries of a clause, tagged with their
-    origin; a form from one scores ``penalty × (1 − relatedness)`` less (the CRF never saw a
-    borrowed entry in training, so a weak relation must not rank like the verb's own)."""
-
-    backoff: VerbBackoff
-    penalty: float = 0.0
-
-    def __call__(self, clause: Clause) -> Sequence[tuple[LexicalEntry, float]]:
-        return [(b.tagged(), -self.penalty * (1.0 - b.score)) for b in self.backoff.entries(clause)]
 
 
 def make_envlex_system(

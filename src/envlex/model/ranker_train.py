@@ -51,6 +51,7 @@ from envlex.model.ranker import (
 from envlex.model.stats import hide_verb
 from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
+from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 from envlex.workers import ordered_map
 from envlex.world.veil import Example
 
@@ -73,12 +74,18 @@ VerbList = tuple[str, list[RankItem]]
 _HIDDEN: dict[tuple[int, str], tuple[Lexicon, FeatureStats]] = {}
 
 
-def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats]:
-    """Group ``g``'s lexicon and statistics as if ``verb`` had never been seen (memoized)."""
+def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats, Components]:
+    """Group ``g``'s lexicon and statistics as if ``verb`` had never been seen, and the
+    components to generate with: with ``backoff``, the verb borrows the entries of its
+    nearest known verbs in that lexicon, as the envlex system's back-off does (memoized)."""
     key = (g, verb)
     if key not in _HIDDEN:
         _, lexicon, stats, sources = _LISTS["groups"][g]
-        _HIDDEN[key] = hide_verb(lexicon, stats, sources, verb)
+        lex, st = hide_verb(lexicon, stats, sources, verb)
+        comp = _LISTS["comp"]
+        if _LISTS.get("backoff"):
+            comp = replace(comp, extra_entries=BackoffEntries(VerbBackoff(lex)))
+        _HIDDEN[key] = (lex, st, comp)
     return _HIDDEN[key]
 
 
@@ -91,13 +98,14 @@ def _text_lists(task: tuple[int, int]) -> list[VerbList]:
     g, k = task
     examples, lexicon, stats, sources = _LISTS["groups"][g]
     ex = examples[k]
-    weights, comp, cfg = _LISTS["weights"], _LISTS["comp"], _LISTS["cfg"]
+    weights, cfg = _LISTS["weights"], _LISTS["cfg"]
     seq = [t for t in training_instances([ex]) if t.postcondition]
     out: list[VerbList] = []
     for i, t in enumerate(seq):
         verb = verb_key(t.verb)
+        comp = _LISTS["comp"]
         if sources is not None:
-            lexicon, stats = _without(g, verb)
+            lexicon, stats, comp = _without(g, verb)
         prev = seq[i - 1] if i else None
         recent = recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
         ranked, _, _ = candidates(
@@ -139,12 +147,16 @@ def rank_lists(
     jobs: int = 1,
     progress: bool = False,
     derived: bool = False,
+    backoff: bool = False,
 ) -> list[list[VerbList]]:
     """The lists of each group's texts (in order; the same with any ``jobs``). All groups
     share one pool of processes, so none waits for another's slowest text. ``derived``: the
-    role family's derived roles (:func:`envlex.model.ranker.rank_context`)."""
+    role family's derived roles (:func:`envlex.model.ranker.rank_context`); ``backoff``: in
+    the lists made as if the verb were new, it also gets verb back-off's entries."""
     tasks = [(g, k) for g, group in enumerate(groups) for k in range(len(group[0]))]
-    _LISTS.update(groups=groups, weights=weights, comp=comp, cfg=cfg, derived=derived)
+    _LISTS.update(
+        groups=groups, weights=weights, comp=comp, cfg=cfg, derived=derived, backoff=backoff
+    )
     try:
         done = ordered_map(_text_lists, tasks, jobs)
         parts = list(progress_bar(done, len(tasks), progress, "ranker candidates"))
@@ -188,11 +200,13 @@ def hidden_lists(
     jobs: int = 1,
     progress: bool = False,
     derived: bool = False,
+    backoff: bool = False,
 ) -> list[VerbList]:
     """The unseen-verb ranker's lists: every fit clause's candidates as if its verb were new
-    (see the module docstring), with its verb, in text order."""
+    (see the module docstring), with its verb, in text order (``backoff``: with verb
+    back-off's entries among them)."""
     groups = rank_lists(fold_groups(fit_examples, folds, hidden=True), weights, comp, cfg, jobs,
-                        progress, derived)  # fmt: skip
+                        progress, derived, backoff)  # fmt: skip
     return [vl for g in groups for vl in g]
 
 
@@ -259,6 +273,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         search_expand=tcfg.ranker_search_expand,
         derived_roles=tcfg.ranker_derived_roles,
         unseen_classes=tcfg.ranker_unseen_classes,
+        unseen_backoff=tcfg.ranker_unseen_backoff,
     )
 
 
@@ -282,6 +297,7 @@ def train_ranker(
     search_expand: bool = True,
     derived_roles: bool = False,
     unseen_classes: bool = False,
+    unseen_backoff: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -293,7 +309,9 @@ def train_ranker(
     are made with the expanded search for a verb the lexicon lacks (``InferenceConfig``'s
     ``search_expand``), as the envlex system then searches; ``derived_roles``: the role family
     names an undescribed object by its tie to a described one; the meta records both;
-    ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``.
+    ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``;
+    ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
+    new verb's candidates do when the envlex system backs off.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -308,7 +326,7 @@ def train_ranker(
     n_known = len(sources)
     if unseen_l2 is not None:
         sources.extend(folded)
-    made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles)
+    made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles, unseen_backoff)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
     drop = _dropped(roles, words, word_predicates)
@@ -330,6 +348,7 @@ def train_ranker(
             unseen_roles=unseen_roles,
             unseen_words=unseen_words,
             unseen_classes=unseen_classes,
+            unseen_backoff=unseen_backoff,
         )
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out"))

@@ -111,6 +111,7 @@ class TrainConfig:
     ranker_search_expand: bool = True  # lists and the envlex search: InferenceConfig.search_expand
     ranker_derived_roles: bool = False  # rg: roles of undescribed objects (tried, docs/model.md)
     ranker_unseen_classes: bool = False  # lx: the verb's WordNet class × role, unseen ranker
+    ranker_unseen_backoff: bool = False  # unseen-verb lists with verb back-off's entries
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:

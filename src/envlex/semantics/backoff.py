@@ -134,3 +134,16 @@ def _verb_count(lexicon: Lexicon, verb: str) -> int:
     # ``verb_count`` is not part of the Lexicon protocol; fall back to the number of entries.
     count = getattr(lexicon, "verb_count", None)
     return int(count(verb)) if callable(count) else len(lexicon.entries(verb))
+
+
+@dataclass(frozen=True)
+class BackoffEntries:
+    """``Components.extra_entries``: the back-off entries of a clause, tagged with their
+    origin; a form from one scores ``penalty × (1 − relatedness)`` less (the CRF never saw a
+    borrowed entry in training, so a weak relation must not rank like the verb's own)."""
+
+    backoff: VerbBackoff
+    penalty: float = 0.0
+
+    def __call__(self, clause: Clause) -> Sequence[tuple[LexicalEntry, float]]:
+        return [(b.tagged(), -self.penalty * (1.0 - b.score)) for b in self.backoff.entries(clause)]
