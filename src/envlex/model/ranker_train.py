@@ -70,8 +70,9 @@ Group = tuple[Sequence[Example], Lexicon, FeatureStats, Sequence[Example] | None
 #: A verb key and one clause's list of candidates.
 VerbList = tuple[str, list[RankItem]]
 
-#: Per worker process: (group, verb) → the group's lexicon and statistics without the verb.
-_HIDDEN: dict[tuple[int, str], tuple[Lexicon, FeatureStats]] = {}
+#: Per worker process: (group, verb) → the group's lexicon and statistics without the verb,
+#: and the components its lists are generated with.
+_HIDDEN: dict[tuple[int, str], tuple[Lexicon, FeatureStats, Components]] = {}
 
 
 def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats, Components]:
