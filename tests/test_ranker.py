@@ -118,6 +118,20 @@ def test_fit_puts_the_closest_candidate_first_and_is_deterministic() -> None:
     ]
 
 
+def test_a_soft_target_also_rewards_near_misses() -> None:
+    """``target="soft"`` spreads each list's target ∝ Jaccard²: the walk with Jaccard 0.2,
+    never a closest candidate, then ranks above the one with 0, which "closest" ignores."""
+    lists = _lists()
+    closest, soft = fit(lists, l2=1e-3), fit(lists, l2=1e-3, target="soft")
+    assert soft.meta["target"] == "soft" and "target" not in closest.meta
+    assert top1_quality(lists, item_score(soft)) == pytest.approx((5 * 1.0 + 0.5) / 6)
+    w = soft.sparse[soft.index["va|put|+Near(x)"]] - soft.sparse[soft.index["near|put"]]
+    assert w > 0
+    assert not np.array_equal(soft.sparse, closest.sparse)
+    with pytest.raises(ValueError, match="unknown ranker target"):
+        fit(lists, l2=1e-3, target="best")
+
+
 def test_lists_without_a_close_candidate_are_left_out() -> None:
     ranker = fit([[_item(0.0, "a"), _item(0.0, "b")]], l2=1e-3)
     assert ranker.meta["lists"] == 0 and ranker.names == ()
@@ -281,3 +295,13 @@ def test_scores_and_fits_do_not_depend_on_the_order_of_the_indicators() -> None:
     one, other = fit(lists(0), 1e-3), fit(lists(1), 1e-3)
     assert one.names == other.names
     assert np.array_equal(one.sparse, other.sparse) and np.array_equal(one.dense, other.dense)
+
+
+def test_an_unknown_ranker_target_in_the_configuration_fails_before_training() -> None:
+    from envlex.errors import InputError
+    from envlex.model.train import TrainConfig
+
+    assert TrainConfig.from_config({"ranker_target": "soft"}).ranker_target == "soft"
+    assert TrainConfig.from_config(None).ranker_target == "closest"
+    with pytest.raises(InputError, match="ranker_target must be one of: closest, soft"):
+        TrainConfig.from_config({"ranker_target": "best"})

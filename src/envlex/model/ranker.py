@@ -63,6 +63,9 @@ FAMILIES: tuple[str, ...] = (
     "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx"
 )
 
+#: What :func:`fit` puts first: the closest candidates, or all ∝ Jaccard² ("soft").
+TARGETS: tuple[str, ...] = ("closest", "soft")
+
 #: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
 ANY_VERB = "*"
 
@@ -402,10 +405,15 @@ def fit(
     l2: float,
     max_iter: int = 400,
     drop: Sequence[str] = (),
+    target: str = "closest",
 ) -> SparseRanker:
     """Weights maximizing the mean log-probability of each list's closest candidates
     (uniform over ties; lists whose best Jaccard is 0 are left out) minus ``l2``·|θ|²; the
-    indicator families ``drop`` get no weight (they then count 0 when scoring)."""
+    indicator families ``drop`` get no weight (they then count 0 when scoring).
+    ``target = "soft"``: each list's target is spread over its candidates ∝ Jaccard²
+    instead (a near miss counts too)."""
+    if target not in TARGETS:
+        raise ValueError(f"unknown ranker target {target!r} (one of {', '.join(TARGETS)})")
     import scipy.optimize
 
     useful = [items for items in lists if items and max(it.quality for it in items) > 0.0]
@@ -416,8 +424,11 @@ def fit(
     sizes = np.diff(offsets)
     starts = offsets[:-1]
     best = np.maximum.reduceat(quality, starts)
-    target = (quality == np.repeat(best, sizes)).astype(float)
-    target /= np.repeat(np.add.reduceat(target, starts), sizes)
+    if target == "soft":
+        goal = quality**2
+    else:
+        goal = (quality == np.repeat(best, sizes)).astype(float)
+    goal /= np.repeat(np.add.reduceat(goal, starts), sizes)
     n_lists = len(useful)
 
     def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
@@ -426,8 +437,8 @@ def fit(
         e = np.exp(s - np.repeat(top, sizes))
         z = np.add.reduceat(e, starts)
         p = e / np.repeat(z, sizes)
-        ll = float(target @ s) - float(np.sum(top + np.log(z)))
-        grad = x.T @ (target - p)
+        ll = float(goal @ s) - float(np.sum(top + np.log(z)))
+        grad = x.T @ (goal - p)
         return -ll / n_lists + l2 * float(w @ w), -grad / n_lists + 2 * l2 * w
 
     res = scipy.optimize.minimize(
@@ -435,7 +446,9 @@ def fit(
     )
     w = np.asarray(res.x, dtype=float)
     names = tuple(sorted(vocab, key=vocab.__getitem__))
-    meta = {"lists": len(useful), "candidates": int(len(quality)), "l2": l2}
+    meta: dict[str, Any] = {"lists": len(useful), "candidates": int(len(quality)), "l2": l2}
+    if target != "closest":
+        meta["target"] = target
     return SparseRanker(w[:N_FEATURES], names, w[N_FEATURES:], meta)
 
 

@@ -219,13 +219,14 @@ def fit_unseen(
     words: bool = True,
     predicates: bool = False,
     classes: bool = False,
+    target: str = "closest",
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
     the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``."""
     drop = _dropped(roles, words, predicates, classes)
-    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop)
+    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop, target=target)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
 
@@ -245,11 +246,12 @@ def _held_out(
     drop: Sequence[str],
     weights: np.ndarray,
     prefix: str,
+    target: str = "closest",
 ) -> dict[str, Any]:
     """How a ranker ranks lists it was not fit on: fit on every group but the first (the
     first fold of the fit texts), the mean Jaccard of its first candidate there against the
     CRF weights' (tuned on the tuning texts, not on these)."""
-    held = fit([items for g in groups[1:] for items in g], l2, drop=drop)
+    held = fit([items for g in groups[1:] for items in g], l2, drop=drop, target=target)
     return {
         f"{prefix}_lists": len(groups[0]),
         f"{prefix}_top1_jaccard": round(top1_quality(groups[0], item_score(held)), 4),
@@ -275,6 +277,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         derived_roles=tcfg.ranker_derived_roles,
         unseen_classes=tcfg.ranker_unseen_classes,
         unseen_backoff=tcfg.ranker_unseen_backoff,
+        target=tcfg.ranker_target,
     )
 
 
@@ -299,6 +302,7 @@ def train_ranker(
     derived_roles: bool = False,
     unseen_classes: bool = False,
     unseen_backoff: bool = False,
+    target: str = "closest",
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -312,7 +316,8 @@ def train_ranker(
     names an undescribed object by its tie to a described one; the meta records both;
     ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``;
     ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
-    new verb's candidates do when the envlex system backs off.
+    new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
+    first (:data:`~envlex.model.ranker.TARGETS`).
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -331,18 +336,18 @@ def train_ranker(
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
     drop = _dropped(roles, words, word_predicates)
-    ranker = fit([items for g in known for items in g], l2, drop=drop)
+    ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
-        search_expand=search_expand, derived_roles=derived_roles,
+        search_expand=search_expand, derived_roles=derived_roles, target=target,
     )  # fmt: skip
     if k > 1 and known[0]:
-        meta.update(_held_out(known, l2, drop, weights, "held_out"))
+        meta.update(_held_out(known, l2, drop, weights, "held_out", target))
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
         drop = _dropped(unseen_roles, unseen_words, word_predicates, unseen_classes)
-        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop)
+        unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop, target=target)
         meta.update(
             unseen_lists=unseen.meta["lists"],
             unseen_l2=unseen_l2,
@@ -352,5 +357,5 @@ def train_ranker(
             unseen_backoff=unseen_backoff,
         )
         if k > 1 and hidden[0]:
-            meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out"))
+            meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out", target))
     return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta, unseen)

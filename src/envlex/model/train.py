@@ -23,7 +23,7 @@ from envlex.language.grounding import Grounder
 from envlex.model import crf
 from envlex.model.features import FEATURE_NAMES, N_FEATURES, FeatureStats, env_mask
 from envlex.model.inference import Components, InferenceConfig
-from envlex.model.ranker import SparseRanker
+from envlex.model.ranker import TARGETS, SparseRanker
 from envlex.model.tuning import (
     PRIOR_WEIGHTS,
     SOFT_POWER,
@@ -94,8 +94,7 @@ class TrainConfig:
     # candidates from the lexicon and statistics of the other folds' texts (as a test text
     # gets them from texts other than itself); 0 or 1: the tuning split only
     crossfit: int = 0
-    # the envlex system's sparse ranker (envlex.model.ranker): trained or not, the folds of
-    # its cross-fitted candidate lists and its L2 penalty
+    # the sparse ranker (envlex.model.ranker): trained or not, its lists' folds, its L2 penalty
     ranker: bool = True
     ranker_folds: int = 3
     ranker_l2: float = 3e-3  # chosen on the dev split (docs/model.md, "The sparse ranker")
@@ -112,11 +111,13 @@ class TrainConfig:
     ranker_derived_roles: bool = False  # rg: roles of undescribed objects (tried, docs/model.md)
     ranker_unseen_classes: bool = False  # lx: the verb's WordNet class × role, unseen ranker
     ranker_unseen_backoff: bool = False  # unseen-verb lists with verb back-off's entries
+    ranker_target: str = "closest"  # what the rankers' fits put first (ranker.TARGETS)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
-        cfg = cfg or {}
-        known = {k: cfg[k] for k in cls.__dataclass_fields__ if k in cfg}
+        known = {k: v for k, v in (cfg or {}).items() if k in cls.__dataclass_fields__}
+        if known.get("ranker_target", "closest") not in TARGETS:
+            raise InputError(f"[model] ranker_target must be one of: {', '.join(TARGETS)}")
         return cls(**known)
 
 
