@@ -111,6 +111,30 @@ PUT = Clause("put", (Description.from_text("cup"), Description.from_text("table"
 NO_LEX = InferenceConfig(use_lexicon=False)
 
 
+def test_trimmed_keeps_only_the_literals_about_described_objects() -> None:
+    """``backoff_trim``: a borrowed form keeps the literals about an object the clause
+    describes; one left with none, or with no-ops only, is dropped; an untouched one stays."""
+    from envlex.model.inference import trimmed
+
+    env = kitchen()  # the cup stands on the sink
+    whole = lf("(Grasping Robot Cup_1) & (On Mug_1 Table_1)")
+    own = lf("(Grasping Robot Cup_1)")
+    noop = lf("(On Cup_1 Sink_1) & (Grasping Robot Mug_1)")
+    other = lf("(On Mug_1 Table_1)")
+    out = trimmed([whole, own, noop, other], ["Cup_1"], env)
+    assert [sorted(map(str, f.postcondition)) for f in out] == [["(Grasping Robot Cup_1)"]] * 2
+    assert out[1] is own and out[0].entry.source == whole.entry.source
+
+
+def test_backoff_trim_is_read_from_the_configuration() -> None:
+    from envlex.errors import InputError
+
+    assert InferenceConfig.from_config({"backoff_trim": "referred"}).backoff_trim == "referred"
+    assert InferenceConfig.from_config(None).backoff_trim is False
+    with pytest.raises(InputError, match="backoff_trim must be"):
+        InferenceConfig.from_config({"backoff_trim": "all"})
+
+
 def test_inference_picks_first_satisfiable_in_rank_order() -> None:
     forms = {
         "put": [lf("(On Cup_1 Table_1)"), lf("(On Mug_1 Table_1)"), lf("(Grasping Robot Mug_1)")]

@@ -18,7 +18,7 @@ injected (:class:`Components`), so tests run with fast fakes.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -34,7 +34,8 @@ from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_lef
 from envlex.protocols import Grounder, Lexicon, Planner, Simulator
 from envlex.semantics.instantiate import InstantiationResult, ValidMemo, instantiate
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, format_postcondition
-from envlex.semantics.search import SearchResult, search
+from envlex.semantics.plausibility import is_noop
+from envlex.semantics.search import SearchResult, referred_objects, search
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Environment, Literal
 from envlex.world.instruction import Clause, ClauseTrace, TextInput, TextPrediction
@@ -60,6 +61,10 @@ class InferenceConfig:
     # when its ranker was trained so, not the paper's)
     search_expand: bool = False
     max_entries: int = 40  # most frequent lexicon entries instantiated per verb
+    # a verb back-off form keeps only its literals about an object the clause describes
+    # ("described", or true: argmax ρ per description) or that the search refers to
+    # ("referred"); an entry borrowed whole also brings what its clause did to other objects
+    backoff_trim: bool | str = False
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
 
     @classmethod
@@ -73,6 +78,8 @@ class InferenceConfig:
                 'steps in [planning] shaping = ["interleave_moves", "open_containers"]'
             )
         known = {k: cfg[k] for k in cls.__dataclass_fields__ if k in cfg}
+        if known.get("backoff_trim", False) not in (False, True, "described", "referred"):
+            raise InputError('[model] backoff_trim must be false, true, "described" or "referred"')
         return cls(**known)
 
 
@@ -115,6 +122,25 @@ def described_objects(cc: ClauseContext) -> dict[str, str]:
         best = cc.best(d)
         if best is not None and best not in out:
             out[best] = f"d{d}"
+    return out
+
+
+def trimmed(
+    forms: Sequence[LogicalForm], described: Iterable[str], env: Environment
+) -> list[LogicalForm]:
+    """Each form with only its literals about a ``described`` object (a state literal: its
+    object); forms left with none, or with only literals that already hold, are dropped."""
+    keep = set(described)
+    out = []
+    for lf in forms:
+        post = lf.postcondition
+        kept = frozenset(lit for lit in post if keep.intersection(lit.atom.objects))
+        if kept == post:
+            out.append(lf)
+        elif kept and not is_noop(kept, env):
+            e = lf.entry
+            form = LogicalForm.from_postcondition(e.verb, kept, source=e.source, origin=e.origin)
+            out.append(form)
     return out
 
 
@@ -221,6 +247,12 @@ def candidates(
 
     pool: list[tuple[LogicalForm, str, float]] = []
     explored = approximated = 0
+
+    def kept_objects() -> Iterable[str]:
+        if cfg.backoff_trim == "referred":
+            expand = cfg.search_expand and not entries
+            return referred_objects(clause, prev_clause, env, comp.grounder, gctx, expand)
+        return described_objects(cc).keys()
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
         shared: ValidMemo = {}  # valid mappings per body, for this clause's environment
@@ -243,7 +275,10 @@ def candidates(
             )
             explored += int(res.explored)
             approximated += int(bool(res.approximated))
-            pool.extend((lf, source, offset) for lf in res.forms)
+            forms = res.forms
+            if source == "backoff" and cfg.backoff_trim:
+                forms = trimmed(forms, kept_objects(), env)
+            pool.extend((lf, source, offset) for lf in forms)
     if cfg.use_search:
         res = comp.search(  # type: ignore[misc]
             clause,
