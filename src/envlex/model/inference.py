@@ -126,11 +126,11 @@ def described_objects(cc: ClauseContext) -> dict[str, str]:
 
 
 def trimmed(
-    forms: Sequence[LogicalForm], described: Iterable[str], env: Environment
+    forms: Sequence[LogicalForm], objects: Iterable[str], env: Environment
 ) -> list[LogicalForm]:
-    """Each form with only its literals about a ``described`` object (a state literal: its
+    """Each form with only its literals about one of ``objects`` (a state literal: about its
     object); forms left with none, or with only literals that already hold, are dropped."""
-    keep = set(described)
+    keep = set(objects)
     out = []
     for lf in forms:
         post = lf.postcondition
@@ -253,6 +253,7 @@ def candidates(
             expand = cfg.search_expand and not entries
             return referred_objects(clause, prev_clause, env, comp.grounder, gctx, expand)
         return described_objects(cc).keys()
+
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
         shared: ValidMemo = {}  # valid mappings per body, for this clause's environment
