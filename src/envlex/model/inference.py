@@ -18,6 +18,7 @@ injected (:class:`Components`), so tests run with fast fakes.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -248,6 +249,7 @@ def candidates(
     pool: list[tuple[LogicalForm, str, float]] = []
     explored = approximated = 0
 
+    @functools.cache  # once per clause, not per borrowed entry
     def kept_objects() -> Iterable[str]:
         if cfg.backoff_trim == "referred":
             expand = cfg.search_expand and not entries
