@@ -340,3 +340,29 @@ def test_an_unseen_verbs_overlap_does_not_depend_on_what_was_asked_before() -> N
         }
 
     assert asked([first, other]) == asked([other, first])
+
+
+def test_an_unanchored_forms_features_depend_only_on_its_postcondition() -> None:
+    """Inference keeps one φ per postcondition for unanchored forms (the search scores quick
+    forms and returns canonical ones): every numbering of the variables of the same ground
+    postcondition, after each of several previous forms, gets the same vector."""
+    import itertools
+
+    from envlex.semantics.logical_form import substitute
+
+    env = kitchen()
+    clause = Clause("put", (Description.from_text("cup"), Description.from_text("table")))
+    post = parse_postcondition("(On Cup_1 Table_1) & !(On Cup_1 Sink_1) & (Near Robot Table_1)")
+    objs = ["Cup_1", "Sink_1", "Table_1"]
+    for prev in (None, form("(Grasping Robot Cup_1)", "take")):
+        vectors = set()
+        for order in itertools.permutations(objs):
+            numbering = {o: f"?v{k}" for k, o in enumerate(order)}
+            body = substitute(post, numbering)
+            entry = LexicalEntry("put", body, (), "search")
+            lf = LogicalForm(entry, tuple(sorted((v, o) for o, v in numbering.items())))
+            assert lf.postcondition == post
+            for source in ("search", "lexicon"):
+                cc = ClauseContext(clause, env, HeadGrounder(), verb="put")
+                vectors.add((source, tuple(features(lf, cc, stats(), prev, source).tolist())))
+        assert len(vectors) == 2  # one per source, whatever the numbering

@@ -34,7 +34,12 @@ from envlex.planning.planners import PlanStatus
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_left
 from envlex.protocols import Grounder, Lexicon, Planner, Simulator
 from envlex.semantics.instantiate import InstantiationResult, ValidMemo, instantiate
-from envlex.semantics.logical_form import LexicalEntry, LogicalForm, format_postcondition
+from envlex.semantics.logical_form import (
+    LexicalEntry,
+    LogicalForm,
+    Postcondition,
+    format_postcondition,
+)
 from envlex.semantics.plausibility import is_noop
 from envlex.semantics.search import SearchResult, referred_objects, search
 from envlex.world.action import Action
@@ -220,13 +225,17 @@ def candidates(
     gctx = cc.gctx
     states = stats.states or None
 
-    cache: dict[tuple[LogicalForm, str], np.ndarray] = {}
+    cache: dict[tuple[LogicalForm | Postcondition, str], np.ndarray] = {}
 
     def feats(lf: LogicalForm, source: str) -> np.ndarray:
-        key = (lf, source)
-        if key not in cache:
-            cache[key] = features(lf, cc, stats, prev_form, source)
-        return cache[key]
+        # An unanchored form's φ is a function of its postcondition, not of how its variables
+        # are numbered: the search scores quick forms and returns canonical ones, which
+        # share the vector this way instead of being scored twice.
+        key = (lf if lf.entry.anchoring else lf.postcondition, source)
+        found = cache.get(key)
+        if found is None:
+            found = cache[key] = features(lf, cc, stats, prev_form, source)
+        return found
 
     # The mappings (instantiation) are chosen without the environment features, as the
     # tuning candidates are (the prior weights have none): with them the mapping can prefer

@@ -38,9 +38,10 @@ def _object_positions(a: Atom) -> range:
 
 
 @lru_cache(maxsize=1 << 18)
-def _literal(pred: str, args: tuple[str, ...], positive: bool) -> Literal:
-    # One object per distinct literal: instantiation grounds the same literals thousands of
-    # times, and identical keys make the feature memos' lookups cheap.
+def shared_literal(pred: str, args: tuple[str, ...], positive: bool = True) -> Literal:
+    """The literal ``(pred args)`` (negated unless ``positive``), one object per distinct
+    literal: instantiation and the search build the same literals thousands of times, and
+    the feature memos' lookups are cheap when equal keys are the same object (no ``__eq__``)."""
     return Literal(Atom(pred, args), positive)
 
 
@@ -53,7 +54,7 @@ def substitute(lits: Iterable[Literal], mapping: Mapping[str, str]) -> frozenset
             args = (mapping.get(a.args[0], a.args[0]), *a.args[1:])
         else:
             args = tuple([mapping.get(x, x) for x in a.args])
-        out.add(_literal(a.pred, args, lit.positive))
+        out.add(shared_literal(a.pred, args, lit.positive))
     return frozenset(out)
 
 
@@ -299,5 +300,6 @@ def _parse_atom(text: str) -> Atom:
 def changed_postcondition(before: frozenset[Atom], after: frozenset[Atom]) -> Postcondition:
     """Section 6: atoms false before and true after, and negations of those true before only."""
     return frozenset(
-        [Literal(a, True) for a in after - before] + [Literal(a, False) for a in before - after]
+        [shared_literal(a.pred, a.args, True) for a in after - before]
+        + [shared_literal(a.pred, a.args, False) for a in before - after]
     )

@@ -37,6 +37,7 @@ from envlex.semantics.logical_form import (
     LogicalForm,
     Postcondition,
     objects_of,
+    shared_literal,
     substitute,
 )
 from envlex.semantics.plausibility import StateTable, literal_plausible, physically_plausible
@@ -140,7 +141,7 @@ def state_names_for(obj: str, env: Environment, states: StateTable | None) -> fr
 
 def _literal(a: Atom, env: Environment) -> Literal:
     # A true atom can only change by becoming false: propose its negation.
-    return Literal(a, a not in env.atoms)
+    return shared_literal(a.pred, a.args, a not in env.atoms)
 
 
 def candidate_literals(
@@ -211,12 +212,15 @@ def search(
     while frontier and rounds < max_rounds:
         rounds += 1
         top = _rank(pool)[:beam]
-        new_front = [p for p in top if p in frontier]
+        # rank of each frontier form in ``top``: a pair of two frontier forms is taken once,
+        # from the better-ranked one (``_rank`` orders by score, then text: a strict order)
+        place = {p: i for i, p in enumerate(top) if p in frontier}
+        new_front = list(place)
         fresh: set[Postcondition] = set()
         for f, b in itertools.product(new_front, top):
             if len(fresh) >= max_candidates:
                 break
-            if f == b or (b in frontier and _rank_less(pool, b, f)):
+            if f == b or place.get(b, len(top)) < place[f]:
                 continue  # each unordered pair of frontier forms once
             post = f | b
             if post in pool or post in fresh:
@@ -249,13 +253,6 @@ def _quick_form(verb: str, post: Postcondition) -> LogicalForm:
     form = LogicalForm(entry, tuple(sorted((v, o) for o, v in mapping.items())))
     form.__dict__["postcondition"] = post  # known: fill the cached property
     return form
-
-
-def _rank_less(
-    pool: Mapping[Postcondition, tuple[float, str, LogicalForm]], a: Postcondition, b: Postcondition
-) -> bool:
-    sa, sb = pool[a], pool[b]
-    return (-sa[0], sa[1]) < (-sb[0], sb[1])
 
 
 def _post_key(post: Postcondition) -> tuple[str, ...]:
