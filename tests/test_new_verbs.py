@@ -77,6 +77,21 @@ def test_hiding_a_verb_removes_its_entries_and_every_count_of_its_clauses(demo) 
     assert FeatureStats.from_json(model.stats.to_json()).n == model.stats.n
 
 
+def test_hiding_verbs_one_after_another_counts_each_time_as_from_scratch(demo) -> None:  # noqa: ANN001
+    """``without_verb`` remembers the last texts' instances: verb after verb of the same texts,
+    then other texts, give the statistics a fresh count gives."""
+    from envlex.model import stats as stats_mod
+
+    fit, dev, model, _ = demo
+    asked = [(fit, "put"), (fit, "take"), (dev, "put"), (fit, "put")]
+    for texts, verb in asked:
+        remembered = FeatureStats.without_verb(texts, verb, model.stats.states)
+        stats_mod._LAST_INSTANCES.clear()
+        fresh = FeatureStats.without_verb(texts, verb, model.stats.states)
+        assert remembered.to_json() == fresh.to_json()
+    assert FeatureStats.without_verb(dev, "put").n != FeatureStats.without_verb(fit, "put").n
+
+
 def test_protocol_verbs_and_cases_are_sorted_and_counted(demo) -> None:  # noqa: ANN001
     fit, dev, _, _ = demo
     verbs = protocol_verbs(fit, 3)

@@ -133,6 +133,22 @@ def instances_from_examples(examples: Iterable[Example]) -> list[list[PostInstan
     return [by_example[i] for i in order]
 
 
+#: The last example sequence :meth:`FeatureStats.without_verb` read, with its instances: it
+#: is asked for verb after verb of the same texts (the new-verb protocol, the unseen-verb
+#: ranker's lists), and deriving the demonstrated postconditions is most of its cost.
+_LAST_INSTANCES: list[tuple[Sequence[Example], list[list[PostInstance]]]] = []
+
+
+def _instances_of(examples: Sequence[Example]) -> list[list[PostInstance]]:
+    if _LAST_INSTANCES:
+        seen, found = _LAST_INSTANCES[0]
+        if len(seen) == len(examples) and all(a is b for a, b in zip(seen, examples, strict=True)):
+            return found
+    found = instances_from_examples(examples)
+    _LAST_INSTANCES[:] = [(list(examples), found)]
+    return found
+
+
 #: The counters of :class:`FeatureStats`, as they are saved and loaded.
 _COUNT_TABLES: tuple[str, ...] = (
     "n_verb",
@@ -248,7 +264,7 @@ class FeatureStats:
         its clauses are left out of every count (a clause of it breaks the chain of
         transitions); ``states`` (the state catalog, read from environments) is kept."""
         seqs: list[list[PostInstance]] = []
-        for seq in instances_from_examples(examples):
+        for seq in _instances_of(examples):
             part: list[PostInstance] = []
             for inst in seq:
                 if verb_key(inst.verb) == verb:
