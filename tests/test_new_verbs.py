@@ -78,15 +78,18 @@ def test_hiding_a_verb_removes_its_entries_and_every_count_of_its_clauses(demo) 
 
 
 def test_hiding_verbs_one_after_another_counts_each_time_as_from_scratch(demo) -> None:  # noqa: ANN001
-    """``without_verb`` remembers the last texts' instances: verb after verb of the same texts,
-    then other texts, give the statistics a fresh count gives."""
-    from envlex.model import stats as stats_mod
+    """``without_verb`` given the texts' instances, derived once and reused verb after verb
+    (as the protocol and the unseen-verb ranker's lists do), gives the statistics a fresh
+    count gives."""
+    from envlex.model.stats import instances_from_examples
 
     fit, dev, model, _ = demo
+    derived = {id(fit): instances_from_examples(fit), id(dev): instances_from_examples(dev)}
     asked = [(fit, "put"), (fit, "take"), (dev, "put"), (fit, "put")]
     for texts, verb in asked:
-        remembered = FeatureStats.without_verb(texts, verb, model.stats.states)
-        stats_mod._LAST_INSTANCES.clear()
+        remembered = FeatureStats.without_verb(
+            texts, verb, model.stats.states, instances=derived[id(texts)]
+        )
         fresh = FeatureStats.without_verb(texts, verb, model.stats.states)
         assert remembered.to_json() == fresh.to_json()
     assert FeatureStats.without_verb(dev, "put").n != FeatureStats.without_verb(fit, "put").n

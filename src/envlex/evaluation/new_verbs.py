@@ -44,7 +44,7 @@ from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
 from envlex.model.ranker import Reranker, SparseRanker
-from envlex.model.stats import hide_verb
+from envlex.model.stats import hide_verb, instances_from_examples
 from envlex.semantics.lexicon import Lexicon, training_instances
 from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
 from envlex.workers import ordered_map
@@ -279,7 +279,8 @@ def run_protocol(
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 
     cfg = replace(cfg, grow=False)
-    hidden = {v: hide_verb(lexicon, stats, fit_examples, v) for v in verbs}
+    posts = instances_from_examples(fit_examples)  # once, for every hidden verb
+    hidden = {v: hide_verb(lexicon, stats, fit_examples, v, posts) for v in verbs}
     comps = {
         v: replace(comp, extra_entries=BackoffEntries(VerbBackoff(lex), backoff_penalty))
         if backoff

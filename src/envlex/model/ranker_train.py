@@ -48,7 +48,7 @@ from envlex.model.ranker import (
     rank_context,
     top1_quality,
 )
-from envlex.model.stats import hide_verb
+from envlex.model.stats import PostInstance, hide_verb, instances_from_examples
 from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
 from envlex.semantics.backoff import BackoffEntries, VerbBackoff
@@ -74,6 +74,10 @@ VerbList = tuple[str, list[RankItem]]
 #: and the components its lists are generated with.
 _HIDDEN: dict[tuple[int, str], tuple[Lexicon, FeatureStats, Components]] = {}
 
+#: Per worker process: group → its source texts' demonstrated postconditions, derived once
+#: for every verb hidden in the group.
+_INSTANCES: dict[int, list[list[PostInstance]]] = {}
+
 
 def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats, Components]:
     """Group ``g``'s lexicon and statistics as if ``verb`` had never been seen, and the
@@ -82,7 +86,9 @@ def _without(g: int, verb: str) -> tuple[Lexicon, FeatureStats, Components]:
     key = (g, verb)
     if key not in _HIDDEN:
         _, lexicon, stats, sources = _LISTS["groups"][g]
-        lex, st = hide_verb(lexicon, stats, sources, verb)
+        if g not in _INSTANCES:
+            _INSTANCES[g] = instances_from_examples(sources)
+        lex, st = hide_verb(lexicon, stats, sources, verb, _INSTANCES[g])
         comp = _LISTS["comp"]
         if _LISTS.get("backoff"):
             comp = replace(comp, extra_entries=BackoffEntries(VerbBackoff(lex)))
@@ -164,6 +170,7 @@ def rank_lists(
     finally:
         _LISTS.clear()
         _HIDDEN.clear()
+        _INSTANCES.clear()
     out: list[list[VerbList]] = [[] for _ in groups]
     for (g, _), part in zip(tasks, parts, strict=True):
         out[g].extend(part)

@@ -133,22 +133,6 @@ def instances_from_examples(examples: Iterable[Example]) -> list[list[PostInstan
     return [by_example[i] for i in order]
 
 
-#: The last example sequence :meth:`FeatureStats.without_verb` read, with its instances: it
-#: is asked for verb after verb of the same texts (the new-verb protocol, the unseen-verb
-#: ranker's lists), and deriving the demonstrated postconditions is most of its cost.
-_LAST_INSTANCES: list[tuple[Sequence[Example], list[list[PostInstance]]]] = []
-
-
-def _instances_of(examples: Sequence[Example]) -> list[list[PostInstance]]:
-    if _LAST_INSTANCES:
-        seen, found = _LAST_INSTANCES[0]
-        if len(seen) == len(examples) and all(a is b for a, b in zip(seen, examples, strict=True)):
-            return found
-    found = instances_from_examples(examples)
-    _LAST_INSTANCES[:] = [(list(examples), found)]
-    return found
-
-
 #: The counters of :class:`FeatureStats`, as they are saved and loaded.
 _COUNT_TABLES: tuple[str, ...] = (
     "n_verb",
@@ -259,12 +243,15 @@ class FeatureStats:
         verb: str,
         states: Mapping[str, frozenset[str]] | None = None,
         verb_key: Callable[[str], str] = verb_key,
+        instances: Sequence[Sequence[PostInstance]] | None = None,
     ) -> FeatureStats:
         """The statistics of ``examples`` as if ``verb`` (a verb key) had never been seen:
         its clauses are left out of every count (a clause of it breaks the chain of
-        transitions); ``states`` (the state catalog, read from environments) is kept."""
+        transitions); ``states`` (the state catalog, read from environments) is kept.
+        ``instances``: :func:`instances_from_examples` of ``examples``, for a caller that
+        hides verb after verb of the same texts (deriving them is most of the cost)."""
         seqs: list[list[PostInstance]] = []
-        for seq in _instances_of(examples):
+        for seq in instances_from_examples(examples) if instances is None else instances:
             part: list[PostInstance] = []
             for inst in seq:
                 if verb_key(inst.verb) == verb:
@@ -432,7 +419,11 @@ BACKOFF_WEIGHT = 1.0
 
 
 def hide_verb(
-    lexicon: Lexicon, stats: FeatureStats, fit_examples: Sequence[Example], verb: str
+    lexicon: Lexicon,
+    stats: FeatureStats,
+    fit_examples: Sequence[Example],
+    verb: str,
+    instances: Sequence[Sequence[PostInstance]] | None = None,
 ) -> tuple[Lexicon, FeatureStats]:
     """``lexicon`` and ``stats`` as if ``verb`` (any inflection) had never been seen (the
     new-verb protocol, and the unseen-verb ranker's training lists).
@@ -442,6 +433,7 @@ def hide_verb(
     verb: the verb-independent counts (literal, pair and transition tables, the overlap
     estimates) do not see its postconditions either (a clause of the verb breaks the chain of
     transitions). The state catalog and the affordances, read from the environments, stay.
+    ``instances``: as for :meth:`FeatureStats.without_verb`.
     """
     from envlex.semantics.lexicon import Lexicon as Entries
 
@@ -450,4 +442,4 @@ def hide_verb(
     for entry in lexicon:
         if entry.verb != key:
             lex.add(entry, lexicon.count(entry))
-    return lex, FeatureStats.without_verb(fit_examples, key, stats.states)
+    return lex, FeatureStats.without_verb(fit_examples, key, stats.states, instances=instances)
