@@ -7,17 +7,14 @@ import pytest
 from test_inference import kitchen, lf
 
 from envlex.model.features import N_FEATURES
+from envlex.model.indicators import ANY_VERB, FAMILIES, indicators, rank_context
 from envlex.model.inference import Scored
 from envlex.model.ranker import (
-    ANY_VERB,
-    FAMILIES,
     RankItem,
     Reranker,
     SparseRanker,
     fit,
-    indicators,
     item_score,
-    rank_context,
     top1_quality,
 )
 from envlex.world.instruction import Clause, Description
@@ -46,7 +43,7 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     state = indicators(roles, lf("(state Cup_1 Water)"), "search")
     assert "rg|+state(d0)" in state  # a state literal's role without its state name
     families = {n.split("|")[0] for n in names + walk + state}
-    assert families == set(FAMILIES)  # every family, no other
+    assert families == set(FAMILIES) - {"rw"}  # every family, no other (rw needs a relation)
 
 
 def test_derived_roles_name_undescribed_objects_by_their_tie_to_a_described_one() -> None:
@@ -74,7 +71,7 @@ def test_word_indicators_pair_the_clause_words_with_state_names() -> None:
     """ws: each word of the clause but the verb and function words × a state literal's state
     name, and ``match`` when the state name holds one of the words (a particle the parse
     dropped is still in the clause's text)."""
-    from envlex.model.ranker import clause_words, state_words
+    from envlex.model.indicators import clause_words, state_words
 
     turn = Clause("turn", (Description("TV", "TV"),), (), ". Turn on the TV")
     assert clause_words(turn) == ("on", "tv")
@@ -216,17 +213,40 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True, True, True) == () and _dropped(True, True) == ("wp", "lx")
-    assert _dropped(False, True, True, True) == ("rg",)
-    assert _dropped(True, False, True, True) == ("ws",)
-    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx")
+    assert _dropped(True, True, True, True, True) == ()
+    assert _dropped(True, True) == ("wp", "lx", "rw")
+    assert _dropped(False, True, True, True, True) == ("rg",)
+    assert _dropped(True, False, True, True, True) == ("ws",)
+    assert _dropped(True, True, True, True) == ("rw",)
+    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw")
+
+
+def test_relation_indicators_name_the_literals_over_the_objects_a_relation_word_links() -> None:
+    """rw: per relation word, each literal with the relation's two objects as L and T, the
+    robot as R and any other object as o, a state literal without its state name; none for a
+    clause without relations, and none when the ranker skips the family."""
+    from envlex.world.instruction import Relation
+
+    env = kitchen()
+    zap = Clause("zap", (Description("cup", "cup"), Description("sink", "sink")),
+                 (Relation(0, 1, "in"),))  # fmt: skip
+    ctx = rank_context(zap, None, env.atoms, {"Cup_1": "d0", "Sink_1": "d1"})
+    assert ctx.relations == (("in", 0, 1),)
+    form = lf("(In Cup_1 Sink_1) & (state Sink_1 TapIsOn) & !(Grasping Robot Cup_1)")
+    rw = {n for n in indicators(ctx, form, "search") if n.startswith("rw|")}
+    assert rw == {"rw|in|+In(L,T)", "rw|in|+state(T)", "rw|in|-Grasping(R,L)"}
+    back = rank_context(zap, None, env.atoms, {"Cup_1": "d1", "Sink_1": "d0"})
+    assert "rw|in|+In(T,L)" in indicators(back, form, "search")  # the roles follow the word
+    assert not any(n.startswith("rw|") for n in indicators(ctx, form, "search", frozenset({"rw"})))
+    plain = rank_context(_clause("zap", "cup"), None, env.atoms, {"Cup_1": "d0"})
+    assert not any(n.startswith("rw|") for n in indicators(plain, form, "search"))
 
 
 def test_verb_class_indicators_pair_the_verbs_wordnet_class_with_role_literals() -> None:
     """lx: the lexicographer file of the verb's first WordNet sense × each role literal, the
     same for a verb no training text uses as for a known verb of its kind; none for a verb
     WordNet lacks."""
-    from envlex.model.ranker import verb_classes
+    from envlex.model.indicators import verb_classes
 
     assert verb_classes("grab") == ("verb.contact",) and verb_classes("xyzzy") == ()
     env = kitchen()

@@ -426,11 +426,12 @@ def unseen_rankers(
     words = bool(meta.get("unseen_words", False))
     predicates = bool(meta.get("word_predicates", False))
     classes = bool(meta.get("unseen_classes", False))
+    relations = bool(meta.get("unseen_relations", False))
     target = str(meta.get("target", "closest"))
     return {
         v: fit_unseen(
             lists, l2, exclude=v, roles=roles, words=words, predicates=predicates,
-            classes=classes, target=target,
+            classes=classes, target=target, relations=relations,
         ).without_verb(v)
         for v in verbs
     }

@@ -16,7 +16,7 @@ ranker knows nothing about. Its lists are the fit texts' clauses again, cross-fi
 same folds, each generated as if its verb were new (:func:`hidden_lists`): no lexicon entry of
 the verb, the statistics of the other folds recounted without its clauses (as the new-verb
 protocol hides a verb), so the candidates are the search's, as a new verb's are. Its
-indicators name no verb (:data:`~envlex.model.ranker.ANY_VERB`): it learns what the search's
+indicators name no verb (:data:`~envlex.model.indicators.ANY_VERB`): it learns what the search's
 forms that match demonstrations look like whatever the verb (which literals over which
 categories, no-op literals, "only walks up to things", description head × category).
 """
@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from envlex.model.features import FeatureStats
+from envlex.model.indicators import ANY_VERB, indicators, rank_context
 from envlex.model.inference import (
     Components,
     InferenceConfig,
@@ -38,16 +39,7 @@ from envlex.model.inference import (
     described_objects,
     recent_objects,
 )
-from envlex.model.ranker import (
-    ANY_VERB,
-    RankItem,
-    SparseRanker,
-    fit,
-    indicators,
-    item_score,
-    rank_context,
-    top1_quality,
-)
+from envlex.model.ranker import RankItem, SparseRanker, fit, item_score, top1_quality
 from envlex.model.stats import PostInstance, hide_verb, instances_from_examples
 from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
@@ -158,7 +150,7 @@ def rank_lists(
 ) -> list[list[VerbList]]:
     """The lists of each group's texts (in order; the same with any ``jobs``). All groups
     share one pool of processes, so none waits for another's slowest text. ``derived``: the
-    role family's derived roles (:func:`envlex.model.ranker.rank_context`); ``backoff``: in
+    role family's derived roles (:func:`envlex.model.indicators.rank_context`); ``backoff``: in
     the lists made as if the verb were new, it also gets verb back-off's entries."""
     tasks = [(g, k) for g, group in enumerate(groups) for k in range(len(group[0]))]
     _LISTS.update(
@@ -227,23 +219,32 @@ def fit_unseen(
     predicates: bool = False,
     classes: bool = False,
     target: str = "closest",
+    relations: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
-    the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``."""
-    drop = _dropped(roles, words, predicates, classes)
+    the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``;
+    ``relations``: with the relation-word family ``rw``."""
+    drop = _dropped(roles, words, predicates, classes, relations)
     ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop, target=target)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
 
 def _dropped(
-    roles: bool, words: bool, predicates: bool = False, classes: bool = False
+    roles: bool,
+    words: bool,
+    predicates: bool = False,
+    classes: bool = False,
+    relations: bool = False,
 ) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
     state family unless ``words``, the word × predicate family unless ``predicates``, the
-    verb-class family unless ``classes`` (only ever the unseen-verb ranker's)."""
-    switches = (("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes))
+    verb-class family unless ``classes`` (only ever the unseen-verb ranker's), the
+    relation-word family unless ``relations``."""
+    switches = (
+        ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations)
+    )  # fmt: skip
     return tuple(f for f, keep in switches if not keep)
 
 
@@ -283,6 +284,8 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         search_expand=tcfg.ranker_search_expand,
         derived_roles=tcfg.ranker_derived_roles,
         unseen_classes=tcfg.ranker_unseen_classes,
+        relations=tcfg.ranker_relations,
+        unseen_relations=tcfg.ranker_unseen_relations,
         unseen_backoff=tcfg.ranker_unseen_backoff,
         target=tcfg.ranker_target,
     )
@@ -308,6 +311,8 @@ def train_ranker(
     search_expand: bool = True,
     derived_roles: bool = False,
     unseen_classes: bool = False,
+    relations: bool = False,
+    unseen_relations: bool = False,
     unseen_backoff: bool = False,
     target: str = "closest",
     jobs: int = 1,
@@ -322,6 +327,8 @@ def train_ranker(
     ``search_expand``), as the envlex system then searches; ``derived_roles``: the role family
     names an undescribed object by its tie to a described one; the meta records both;
     ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``;
+    ``relations`` / ``unseen_relations``: the main / unseen-verb ranker weighs the
+    relation-word family ``rw``;
     ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
     new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
     first (:data:`~envlex.model.ranker.TARGETS`).
@@ -342,18 +349,21 @@ def train_ranker(
     made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles, unseen_backoff)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    drop = _dropped(roles, words, word_predicates)
+    drop = _dropped(roles, words, word_predicates, relations=relations)
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
+        relations=relations,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
-        drop = _dropped(unseen_roles, unseen_words, word_predicates, unseen_classes)
+        drop = _dropped(
+            unseen_roles, unseen_words, word_predicates, unseen_classes, unseen_relations
+        )
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop, target=target)
         meta.update(
             unseen_lists=unseen.meta["lists"],
@@ -361,6 +371,7 @@ def train_ranker(
             unseen_roles=unseen_roles,
             unseen_words=unseen_words,
             unseen_classes=unseen_classes,
+            unseen_relations=unseen_relations,
             unseen_backoff=unseen_backoff,
         )
         if k > 1 and hidden[0]:

@@ -86,13 +86,11 @@ class TrainConfig:
     gold: str = "closest"
     # also tune on every clause as if its verb were new (see build_instances' hidden_stats)
     unseen_verbs: bool = False
-    # true: train on the corpus seen through envlex.world.realign (unaligned clauses get the
-    # demonstrated actions no clause covers); "fit" / "tune": only that part of the training
-    # texts (lexicon, statistics and grounder / CRF); part of the model cache key
+    # true: train on the corpus seen through envlex.world.realign; "fit" / "tune": only that
+    # part (lexicon, stats and grounder / CRF); part of the model cache key
     realign: bool | str = False
-    # K > 1: also tune on the fit texts, cross-fitted: the texts of each of K folds get their
-    # candidates from the lexicon and statistics of the other folds' texts (as a test text
-    # gets them from texts other than itself); 0 or 1: the tuning split only
+    # K > 1: also tune on the fit texts, cross-fitted: each of K folds gets its candidates
+    # from the other folds' lexicon and statistics; 0 or 1: the tuning split only
     crossfit: int = 0
     # the sparse ranker (envlex.model.ranker): trained or not, its lists' folds, its L2 penalty
     ranker: bool = True
@@ -110,6 +108,8 @@ class TrainConfig:
     ranker_search_expand: bool = True  # lists and the envlex search: InferenceConfig.search_expand
     ranker_derived_roles: bool = False  # rg: roles of undescribed objects (tried, docs/model.md)
     ranker_unseen_classes: bool = False  # lx: the verb's WordNet class × role, unseen ranker
+    ranker_relations: bool = False  # rw: relation word × literal, main / unseen (tried)
+    ranker_unseen_relations: bool = False
     ranker_unseen_backoff: bool = False  # unseen-verb lists with verb back-off's entries
     ranker_target: str = "closest"  # what the rankers' fits put first (ranker.TARGETS)
 

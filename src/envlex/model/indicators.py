@@ -1,0 +1,262 @@
+"""Indicators of what a candidate does, for the sparse ranker (:mod:`envlex.model.ranker`).
+
+Each candidate gets the names of the sparse indicators that fire on it, read from the clause's
+words and the current environment (:class:`RankContext`); a family is a name's prefix:
+
+* ``va`` verb × abstract literal of the entry's body (``fill|+State(x,Water)``);
+* ``vc`` verb × literal over the objects' categories (``fill|+In(Water,Kettle)``);
+* ``vp`` verb × predicate × how many literals of it (``fill|+State|1``);
+* ``vn`` verb × number of literals; ``vs`` verb × source (lexicon, search, back-off);
+* ``near`` verb × "only walks up to things" (every literal a ``Near``);
+* ``env`` verb × abstract literal × whether it already holds in e_i (a no-op literal);
+* ``hc`` description head × category of a mapped object (``cup|Mug``);
+* ``pv`` previous verb × verb × abstract literal;
+* ``rg`` a literal of the postcondition over the objects' roles in the clause
+  (``+In(d0,d1)``: the first description's object into the second's; ``-Grasping(R,o)``: let
+  go of an object no description names; a state literal keeps no state name,
+  ``+state(d0)``): what the verb does to what the text describes, whatever the verb (by
+  default only the unseen-verb ranker weighs it: ``[model] ranker_roles`` and
+  ``ranker_unseen_roles``);
+* ``ws`` a word of the clause besides its verb (:func:`clause_words`) × a state literal's
+  state name (``water|+Water``), and ``match|+`` when the state name holds one of those
+  words (``TapIsOn`` and "on"): the words beside the verb say which state changes,
+  whatever the verb (by default only the unseen-verb ranker weighs it: ``[model]
+  ranker_words`` and ``ranker_unseen_words``);
+* ``wp`` the same words × any other literal's signed predicate (``up|+Grasping``); off by
+  default in both rankers (``[model] ranker_word_predicates``; docs/model.md);
+* ``lx`` the verb's WordNet class (the lexicographer file of its most frequent sense,
+  :func:`verb_classes`) × a role literal (``verb.contact|+Grasping(R,d0)``): what verbs of
+  the verb's kind do to what the text describes, which a verb no training text uses shares
+  with the known verbs of its kind (only the unseen-verb ranker can weigh it: ``[model]
+  ranker_unseen_classes``).
+* ``rw`` per relation word of the clause, a literal over the two objects it links, ``L``
+  and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
+  whatever the verb (off by default: ``[model] ranker_relations`` and
+  ``ranker_unseen_relations``; docs/model.md).
+"""
+
+from __future__ import annotations
+
+import re
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+from envlex.language.lexical import synsets, verb_key
+from envlex.semantics.logical_form import LogicalForm, is_var, substitute
+from envlex.world.environment import ROBOT, Atom, Literal, category_of, part_of
+from envlex.world.instruction import Clause
+
+#: The indicator families (the prefixes of the indicator names).
+FAMILIES: tuple[str, ...] = (
+    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw"
+)
+
+
+#: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
+ANY_VERB = "*"
+
+
+@dataclass(frozen=True)
+class RankContext:
+    """What the indicators read besides the candidate: the clause's words and e_i."""
+
+    verb: str
+    prev_verb: str
+    heads: tuple[str, ...]
+    atoms: frozenset[Atom]
+    #: object → its role ``d<k>``: the best object of the clause's k-th description
+    described: Mapping[str, str] = field(default_factory=dict)
+    #: the clause's words besides the verb, lower case, sorted (:func:`clause_words`)
+    words: tuple[str, ...] = ()
+    #: roles of undescribed objects by their tie to a described one (:func:`_derived_role`)
+    derived: bool = False
+    #: the clause verb's WordNet classes (:func:`verb_classes`)
+    classes: tuple[str, ...] = ()
+    #: the clause's relation words with the descriptions they link: (word, left, right)
+    relations: tuple[tuple[str, int, int], ...] = ()
+
+
+#: Words that say nothing about what changes (left out of :func:`clause_words`).
+_FUNCTION_WORDS = frozenset({"the", "a", "an", "and", "then", "also", "please", "now"})
+
+
+def clause_words(clause: Clause) -> tuple[str, ...]:
+    """The words of a clause besides its verb, lower case, once each, sorted: its
+    descriptions' words, its relation words, its particles and the other words of its text
+    (where a particle such as "on" survives when a parse drops it), function words left out."""
+    words = {w for d in clause.descriptions for w in d.words}
+    words.update(r.word for r in clause.relations)
+    words.update(clause.particles)
+    words.update(re.findall(r"[a-z]+", clause.sentence.lower()))
+    verb = verb_key(clause.verb)
+    return tuple(
+        sorted(
+            w
+            for w in {w.lower() for w in words if w}
+            if w not in _FUNCTION_WORDS and w != clause.verb.lower() and verb_key(w) != verb
+        )
+    )
+
+
+@lru_cache(maxsize=4096)
+def verb_classes(verb: str) -> tuple[str, ...]:
+    """The lexicographer file of the verb's most frequent WordNet sense (``grab`` →
+    ``verb.contact``), or none when WordNet lacks the verb."""
+    found = synsets(verb, "v")
+    return (found[0].lexname(),) if found else ()
+
+
+@lru_cache(maxsize=1024)
+def state_words(state: str) -> frozenset[str]:
+    """The words of a state name, lower case (``TapIsOn`` → tap, on; "is" left out)."""
+    return frozenset(w.lower() for w in re.findall(r"[A-Z][a-z]*|[a-z]+|\d+", state)) - {"is"}
+
+
+def rank_context(
+    clause: Clause,
+    prev_clause: Clause | None,
+    atoms: frozenset[Atom],
+    described: Mapping[str, str] | None = None,
+    derived: bool = False,
+) -> RankContext:
+    """The :class:`RankContext` of a clause in an environment whose true atoms are ``atoms``
+    (``described``: :func:`envlex.model.inference.described_objects`; ``derived``: the role
+    family names an undescribed object by its tie to a described one)."""
+    return RankContext(
+        verb_key(clause.verb),
+        verb_key(prev_clause.verb) if prev_clause is not None else "",
+        tuple(d.head.lower() for d in clause.descriptions),
+        atoms,
+        dict(described or {}),
+        clause_words(clause),
+        derived,
+        verb_classes(verb_key(clause.verb)),
+        tuple((r.word.lower(), r.left, r.right) for r in clause.relations),
+    )
+
+
+def _shown(lit: Literal, show: Callable[[str], str]) -> str:
+    """``+Pred(a,b)`` with ``show`` applied to the objects (a state's name stays)."""
+    args = lit.atom.args
+    n = 1 if lit.atom.pred == "state" else len(args)
+    shown = [show(a) for a in args[:n]] + list(args[n:])
+    return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def _abstract(lit: Literal) -> str:
+    return _shown(lit, lambda a: "x" if is_var(a) else a)
+
+
+def _categorical(lit: Literal) -> str:
+    return _shown(lit, category_of)
+
+
+def _role(lit: Literal, ctx: RankContext) -> str:
+    """``+Pred(roles)``: Robot as ``R``, a described object as its ``d<k>``, any other as
+    ``o`` (or, with ``ctx.derived``, as :func:`_derived_role` names it); a state literal
+    without its state name."""
+    args = lit.atom.args
+    n = 1 if lit.atom.pred == "state" else len(args)
+    shown = [
+        "R" if a == ROBOT else ctx.described.get(a) or _derived_role(a, ctx) for a in args[:n]
+    ]
+    return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def _derived_role(obj: str, ctx: RankContext) -> str:
+    """An undescribed object by its tie to the first described object ``d<k>`` it has one
+    with: ``p<k>`` a part of it (the stove's burner), ``h<k>`` its host (the sink of a knob),
+    ``s<k>`` what it stands on or is in now, ``m<k>`` another of its category (the other
+    pillows); else (or without ``ctx.derived``) ``o``."""
+    if not ctx.derived:
+        return "o"
+    for o, role in sorted(ctx.described.items(), key=lambda kv: (kv[1], kv[0])):
+        k = role[1:]
+        if part_of(obj, o):
+            return f"p{k}"
+        if part_of(o, obj):
+            return f"h{k}"
+        if Atom("On", (o, obj)) in ctx.atoms or Atom("In", (o, obj)) in ctx.atoms:
+            return f"s{k}"
+        if category_of(obj) == category_of(o):
+            return f"m{k}"
+    return "o"
+
+
+#: The families a ranker may be fit without (``[model]`` switches): only they are skipped
+#: when scoring with a ranker that has none of their names.
+OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw"})
+
+
+def indicators(
+    ctx: RankContext, form: LogicalForm, source: str, skip: frozenset[str] = frozenset()
+) -> list[str]:
+    """The indicator names of one candidate (a name may repeat: it then counts twice), but
+    those of the optional families ``skip`` (a ranker without them would weigh them 0)."""
+    v = ctx.verb
+    body, post = form.entry.body, form.postcondition
+    out = [f"vn|{v}|{min(len(post), 5)}", f"vs|{v}|{source}"]
+    mapping = dict(form.mapping)
+    preds: Counter[str] = Counter()
+    for lit in body:
+        a = _abstract(lit)
+        out.append(f"va|{v}|{a}")
+        out.append(f"pv|{ctx.prev_verb}|{v}|{a}")
+        preds[f"{'+' if lit.positive else '-'}{lit.atom.pred}"] += 1
+        (ground,) = substitute((lit,), mapping)
+        holds = (ground.atom in ctx.atoms) == ground.positive  # already true: a no-op literal
+        out.append(f"env|{v}|{a}|{int(holds)}")
+    out.extend(f"vp|{v}|{p}|{min(n, 3)}" for p, n in preds.items())
+    out.extend(f"vc|{v}|{_categorical(lit)}" for lit in post)
+    if post and all(lit.atom.pred == "Near" for lit in post):
+        out.append(f"near|{v}")
+    for o in form.objects:
+        cat = category_of(o)
+        out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
+    if "rg" not in skip:
+        out.extend(f"rg|{_role(lit, ctx)}" for lit in post)
+    if "lx" not in skip and ctx.classes:
+        roles = [_role(lit, ctx) for lit in post]
+        out.extend(f"lx|{c}|{r}" for c in ctx.classes for r in roles)
+    if not {"ws", "wp"} <= skip:
+        out.extend(_word_indicators(ctx, post, skip))
+    if "rw" not in skip:
+        out.extend(_relation_indicators(ctx, post))
+    return out
+
+
+def _relation_indicators(ctx: RankContext, post: Iterable[Literal]) -> list[str]:
+    """``rw``: per relation word of the clause, each literal over the two objects it links,
+    ``L`` (its left description's best object) and ``T`` (its right one's), the robot ``R``
+    and any other object ``o``; a state literal without its state name ("the ramen *in* the
+    microwave": ``rw|in|+In(L,T)``, ``rw|in|+Grasping(R,L)``)."""
+    out: list[str] = []
+    for word, left, right in ctx.relations:
+        named = {f"d{left}": "L", f"d{right}": "T"}
+        for lit in post:
+            args = lit.atom.args
+            n = 1 if lit.atom.pred == "state" else len(args)
+            shown = [
+                "R" if a == ROBOT else named.get(ctx.described.get(a, ""), "o") for a in args[:n]
+            ]
+            sign = "+" if lit.positive else "-"
+            out.append(f"rw|{word}|{sign}{lit.atom.pred}({','.join(shown)})")
+    return out
+
+
+def _word_indicators(ctx: RankContext, post: Iterable[Literal], skip: frozenset[str]) -> list[str]:
+    """The ``ws`` and ``wp`` indicators of a postcondition (those not in ``skip``)."""
+    out: list[str] = []
+    for lit in post:
+        sign = "+" if lit.positive else "-"
+        if lit.atom.pred != "state":
+            if "wp" not in skip:
+                out.extend(f"wp|{w}|{sign}{lit.atom.pred}" for w in ctx.words)
+        elif "ws" not in skip:
+            state = f"{sign}{lit.atom.args[1]}"
+            out.extend(f"ws|{w}|{state}" for w in ctx.words)
+            if state_words(lit.atom.args[1]).intersection(ctx.words):
+                out.append(f"ws|match|{sign}")
+    return out
