@@ -168,6 +168,7 @@ def test_full_problem_after_the_pruned_one_fails_but_not_after_a_timeout(status,
     planner = ScriptedPlanner(status=status)
     sol = solve_goal(env, GOAL, planner, memo=False, prune=True)
     assert sol.status is status and planner.calls == calls
+    assert sol.full_problem is (calls == 2)  # the answer says which problem gave it
 
 
 def test_a_stored_proof_of_unsolvability_is_reused(tmp_path):

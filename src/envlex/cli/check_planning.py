@@ -105,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"planner {summary['planner']}: {summary['problems']} problems, "
             f"{summary['solved']} solved, {summary['goal_reached']} goal reached "
-            f"({100 * summary['goal_reached_rate']:.1f}%), {summary['trivial']} already true; "
+            f"({100 * summary['goal_reached_rate']:.1f}%), {summary['trivial']} already true, "
+            f"{summary['full_problem_retries']} planned again in full; "
             f"per call median {summary['median_s']} s, p95 {summary['p95_s']} s "
             f"(planner CPU median {summary['median_cpu_s']} s, p95 {summary['p95_cpu_s']} s)"
         )

@@ -160,6 +160,8 @@ def check_planning(
         "trivial": sum(o.trivial for o in outcomes),
         "by_status": dict(sorted(statuses.items())),
         "planner_calls": len(seconds),
+        # pruned problems without a plan that checks out, planned again in full
+        "full_problem_retries": sum(o.solution.full_problem for o in outcomes),
         "cache_hits": sum(o.cached for o in outcomes if not o.trivial),
         "median_s": _round(percentile(seconds, 50)),
         "p95_s": _round(percentile(seconds, 95)),

@@ -30,8 +30,10 @@ def write_pddl(
     """Write ``domain.pddl`` and ``clause-NN.pddl`` (+ ``.plan``) per grounded clause.
 
     Each problem starts from the environment the clause's plan ran in (the earlier plans
-    simulated), so the files are exactly what a planner had to solve. Returns the problem
-    file of each grounded clause, by clause index.
+    simulated), with the whole home: the planner itself first got the same problem with
+    only the goal's neighbourhood (``[planning] prune``, :mod:`envlex.planning.relevance`),
+    whose plan this one accepts too. Returns the problem file of each grounded clause, by
+    clause index.
     """
     prepare_directory(out_dir)
     _write(out_dir / MARKER, "written by envlex run --emit-pddl; its files are replaced\n")

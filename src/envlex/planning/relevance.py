@@ -1,12 +1,21 @@
 """Relevance pruning: the planner sees the objects a goal can involve, not the whole house.
 
 A planner's cost grows with what the problem file holds: grounding ``keep X onto Y`` alone
-is |graspable| × |surfaces|. Most objects of a household cannot matter to a goal: a box on a
-shelf, never mentioned, holding nothing. :func:`prune` drops such *idle items* from the
-problem: portable things (graspable, at most pourable) that the goal does not name, that have
-no state (so they hold nothing a plan could use), that the robot does not hold, that nothing
-kept stands on or in, and that are no host of parts named after them. Fixtures, devices and
-their parts, ingredients, tools and every object with a state stay.
+is |graspable| × |surfaces|, and a grounder reads every object before it knows which ones
+the goal needs. :func:`prune` keeps the goal's :func:`neighbourhood`:
+
+* what the goal names, the robot and what it holds;
+* for a goal about a content or a stock (``(state Mug_1 Water)``, ``ScoopsLeft``), the
+  :func:`sources` it can come from: the things holding it, the taps, dispensers and
+  ingredients that give it (the problem compiler's wiring), and the scooping tools;
+* closed under parts and hosts (a TV's buttons and its remote, the stove of a burner and its
+  knobs, a fridge's doors, the sink of a tap's knob) and under what a kept object stands on
+  or is in.
+
+Nothing else can matter to such a goal in ``domains/household.pddl``: no action needs a
+free surface, a hand free of a third object or an open container to grasp from, and what
+flows comes only from those sources. Planning a goal then costs what the goal needs, however
+many objects the home holds.
 
 The pruned problem is a relaxation for speed only: :func:`~envlex.planning.solve.solve_goal`
 checks its plan in the full environment with the full simulator, and plans the full problem
@@ -19,45 +28,69 @@ import bisect
 from collections.abc import Iterable
 
 from envlex.world.environment import ROBOT, Environment, Literal, part_of
+from envlex.world.naming import CONTENTS, STOCKS, naming
 
-#: Affordances of the objects that may be dropped (all of them must be among these).
-PORTABLE: frozenset[str] = frozenset({"IsGraspable", "IsPourable", "IsPlacable"})
+#: State names that flow between objects or are taken in portions: contents and stocks.
+FLOW_STATES: frozenset[str] = frozenset(CONTENTS) | frozenset(STOCKS)
+
+#: Static facts (PDDL) whose first object gives the content or stock in their last place:
+#: a tap's knob, a dispenser, an ingredient, a portion's stock and content.
+_SOURCE_FACTS: frozenset[str] = frozenset(
+    {"tap-content", "dispenses", "confers", "portion-stock", "portion-content"}
+)
 
 
-def idle_items(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
-    """The objects of ``env`` that the goal cannot involve (see the module docstring)."""
-    named = {x for lit in goal for x in lit.atom.args}
-    stateful = {a.args[0] for a in env.atoms if a.pred == "state"}
-    held = {a.args[1] for a in env.atoms if a.pred == "Grasping"}
-    candidates = {
-        o.name
-        for o in env.objects
-        if o.name != ROBOT
-        and "IsGraspable" in o.affordances
-        and o.affordances <= PORTABLE
-        and o.name not in named
-        and o.name not in stateful
-        and o.name not in held
+def flow_goal(goal: Iterable[Literal]) -> bool:
+    """Whether ``goal`` is about a content or a stock (a state literal naming one)."""
+    return any(lit.atom.pred == "state" and lit.atom.args[1] in FLOW_STATES for lit in goal)
+
+
+def sources(env: Environment, flows: Iterable[str]) -> frozenset[str]:
+    """The objects a content or stock of ``flows`` can come from: those holding it, the taps,
+    dispensers and ingredients that give it, the portions that hold it, and every scooping
+    tool (from the problem compiler's wiring, :mod:`envlex.world.naming`)."""
+    nm = naming(env)
+    wanted = {nm.states[c] for c in flows if c in nm.states}
+    out: set[str] = set()
+    for fact in nm.statics:
+        if fact[0] in _SOURCE_FACTS and fact[-1] in wanted:
+            out.add(fact[1])
+    # a portion is scooped from what holds its stock (the ice cream's scoops)
+    wanted |= {f[2] for f in nm.statics if f[0] == "portion-stock" and f[1] in out}
+    found = {nm.object_of[o] for o in out}
+    found |= {
+        a.args[0] for a in env.atoms if a.pred == "state" and nm.states.get(a.args[1]) in wanted
     }
-    # A host of parts (a remote whose buttons are named after it) keeps its wiring.
+    found |= {nm.object_of[o] for o, t in nm.types.items() if t == "tool"}
+    return frozenset(found)
+
+
+def neighbourhood(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
+    """The objects ``goal`` can involve (see the module docstring)."""
+    goal = list(goal)
     names = sorted(env.names)
-    for n in names:
-        if n in candidates and any(part_of(m, n) for m in _after(names, n)):
-            candidates.discard(n)
-    # What a kept object stands on or sits in stays (its support is part of its state).
+    present = set(names)
     supports: dict[str, set[str]] = {}
     for a in env.atoms:
         if a.pred in ("On", "In") and len(a.args) == 2:
             supports.setdefault(a.args[0], set()).add(a.args[1])
-    keep: set[str] = set()
-    frontier = [o for o in env.names if o not in candidates]
+    start = {x for lit in goal for x in lit.atom.args if x in present}
+    start |= {a.args[1] for a in env.atoms if a.pred == "Grasping"}
+    flows = {lit.atom.args[1] for lit in goal if lit.atom.pred == "state"} & FLOW_STATES
+    if flows:
+        start |= sources(env, flows)
+    keep = {ROBOT} & present
+    frontier = sorted(start)
     while frontier:
         o = frontier.pop()
-        for s in supports.get(o, ()):
-            if s in candidates and s not in keep:
-                keep.add(s)
-                frontier.append(s)
-    return frozenset(candidates - keep)
+        if o in keep:
+            continue
+        keep.add(o)
+        # a host's name is a prefix of its part's, followed by a capital (Tv_1 of Tv_1Remote_1)
+        hosts = (o[:i] for i in range(1, len(o)) if o[i].isupper() and o[:i] in present)
+        parts = (m for m in _after(names, o) if part_of(m, o))
+        frontier.extend(x for x in (*hosts, *parts, *supports.get(o, ())) if x not in keep)
+    return frozenset(keep)
 
 
 def _after(names: list[str], prefix: str) -> Iterable[str]:
@@ -69,9 +102,8 @@ def _after(names: list[str], prefix: str) -> Iterable[str]:
 
 
 def prune(env: Environment, goal: Iterable[Literal]) -> Environment:
-    """``env`` without its idle items and the atoms that mention them."""
-    goal = list(goal)
-    drop = idle_items(env, goal)
+    """``env`` with only the goal's :func:`neighbourhood` and the atoms among it."""
+    drop = frozenset(env.names) - neighbourhood(env, goal)
     if not drop:
         return env
     objects = [o for o in env.objects if o.name not in drop]

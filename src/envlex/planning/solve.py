@@ -48,6 +48,8 @@ class Solution:
     and the goal holds in ``final``, the simulated end environment. ``problem`` is the PDDL
     problem text given to the planner (empty when the goal already held and none was asked).
     ``actions`` are the plan after shaping; ``planned`` the planner's own, before it.
+    ``full_problem``: relevance pruning was asked, and the pruned problem gave no plan that
+    checks out, so this answer is the full problem's.
     """
 
     status: PlanStatus
@@ -58,6 +60,7 @@ class Solution:
     final: Environment | None = None
     message: str = ""
     planned: tuple[Action, ...] = ()
+    full_problem: bool = False
 
     @property
     def solved(self) -> bool:
@@ -129,7 +132,7 @@ def solve_goal(
     with another try). A plan that the simulator confirms is handed to a plan cache
     (:class:`~envlex.protocols.PlanStore`) to keep; a cached plan that fails the check is
     dropped from the cache and planned afresh. With ``prune`` the planner first gets the
-    problem without the environment's idle items (:mod:`envlex.planning.relevance`); when
+    problem with only the objects the goal can involve (:mod:`envlex.planning.relevance`); when
     that yields no plan that checks out in the full environment, the full problem is planned
     (not after a timeout: the full problem is larger).
     """
@@ -175,6 +178,7 @@ def solve_goal(
         if left is None or left > 0:
             limit = limit if left is None else (left if limit is None else min(limit, left))
             solution = _plan_and_check(env, env, goal, planner, simulator, limit)
+            solution = replace(solution, full_problem=True)
     if steps and solution.solved and solution.actions:
         assert simulator is not None
         shaped = shape(env, solution.actions, simulator, steps, style=style, goal=goal)
@@ -246,7 +250,7 @@ def _decode_and_check(
 @dataclass(frozen=True)
 class PlanningConfig:
     """How every system plans (the ``[planning]`` table): the shaping steps, in order, and
-    whether the planner first sees the problem without idle items (``prune``)."""
+    whether the planner first sees the problem with only the goal's objects (``prune``)."""
 
     shaping: tuple[str, ...] = DEFAULT_STEPS
     prune: bool = True
