@@ -214,9 +214,12 @@ def test_a_signal_ends_the_planner_and_its_files(
     cfg = fake_planner_config(work, "sleep")
     argv = [sys.executable, "-m", "envlex", "--config", str(cfg), "run", "--env", str(ENV_FILE)]
     argv += ["--text", "pick up the mug", "--model", str(demo_model_file)]
+    # As a shell's foreground job gets it: SIGINT at its default, also when this test runs in
+    # the background (where the shell ignores SIGINT, which a child then inherits).
     proc = subprocess.Popen(
         argv, cwd=work, env={**os.environ, "TMPDIR": str(tmp)},
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while not list(tmp.glob("envlex-plan-*")) and time.monotonic() < deadline:

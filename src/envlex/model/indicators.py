@@ -29,8 +29,8 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   the verb's kind do to what the text describes, which a verb no training text uses shares
   with the known verbs of its kind (only the unseen-verb ranker can weigh it: ``[model]
   ranker_unseen_classes``).
-* ``rw`` per relation word of the clause, a literal over the two objects it links, ``L``
-  and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
+* ``rw`` per relation word of the clause, a literal with the two objects the word links as
+  ``L`` and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
   whatever the verb (off by default: ``[model] ranker_relations`` and
   ``ranker_unseen_relations``; docs/model.md).
 """
@@ -228,10 +228,11 @@ def indicators(
 
 
 def _relation_indicators(ctx: RankContext, post: Iterable[Literal]) -> list[str]:
-    """``rw``: per relation word of the clause, each literal over the two objects it links,
-    ``L`` (its left description's best object) and ``T`` (its right one's), the robot ``R``
-    and any other object ``o``; a state literal without its state name ("the ramen *in* the
-    microwave": ``rw|in|+In(L,T)``, ``rw|in|+Grasping(R,L)``)."""
+    """``rw``: per relation word of the clause, each literal of the postcondition with the
+    two objects the word links named ``L`` (its left description's best object) and ``T``
+    (its right one's), the robot ``R`` and any other object ``o``; a state literal without
+    its state name ("the ramen *in* the microwave": ``rw|in|+In(L,T)``,
+    ``rw|in|+Grasping(R,L)``)."""
     out: list[str] = []
     for word, left, right in ctx.relations:
         named = {f"d{left}": "L", f"d{right}": "T"}

@@ -7,14 +7,15 @@ the goal needs. :func:`prune` keeps the goal's :func:`neighbourhood`:
 * what the goal names, the robot and what it holds;
 * for a goal about a content or a stock (``(state Mug_1 Water)``, ``ScoopsLeft``), the
   :func:`sources` it can come from: the things holding it, the taps, dispensers and
-  ingredients that give it (the problem compiler's wiring), and the scooping tools;
+  ingredients that give it (the problem compiler's wiring), the portions of it and what
+  holds their stock, and the scooping tools;
 * closed under parts and hosts (a TV's buttons and its remote, the stove of a burner and its
   knobs, a fridge's doors, the sink of a tap's knob) and under what a kept object stands on
   or is in.
 
 Nothing else can matter to such a goal in ``domains/household.pddl``: no action needs a
-free surface, a hand free of a third object or an open container to grasp from, and what
-flows comes only from those sources. Planning a goal then costs what the goal needs, however
+free surface, an empty hand or an open container to take something from, and what flows
+comes only from those sources. Planning a goal then costs what the goal needs, however
 many objects the home holds.
 
 The pruned problem is a relaxation for speed only: :func:`~envlex.planning.solve.solve_goal`
