@@ -221,7 +221,7 @@ def test_families_dropped_by_the_switches() -> None:
     assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw")
 
 
-def test_relation_indicators_name_the_literals_over_the_objects_a_relation_word_links() -> None:
+def test_relation_indicators_name_each_literal_by_the_objects_a_relation_word_links() -> None:
     """rw: per relation word, each literal with the relation's two objects as L and T, the
     robot as R and any other object as o, a state literal without its state name; none for a
     clause without relations, and none when the ranker skips the family."""

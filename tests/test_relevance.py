@@ -62,8 +62,8 @@ def test_a_goal_without_contents_keeps_what_it_names_and_what_they_stand_on() ->
 
 def test_parts_hosts_and_held_things_are_kept() -> None:
     """Switching the TV on: its button, its remote and the remote's button (parts, closed),
-    and what the remote lies on; a held box stays (the robot holds it), so does its part's
-    host for a goal naming a part."""
+    and what the remote lies on; a box the robot holds stays; a goal naming a part keeps the
+    part's host (the sink of its knob)."""
     home = _home()
     tv = neighbourhood(home, TV)
     assert {"Tv_1", "Tv_1PowerButton", "Tv_1Remote_1", "Tv_1Remote_1PowerButton"} <= tv
