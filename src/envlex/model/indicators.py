@@ -38,7 +38,7 @@ words and the current environment (:class:`RankContext`); a family is a name's p
 from __future__ import annotations
 
 import re
-from collections import Counter
+from collections import Counter, defaultdict
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -153,16 +153,19 @@ def _categorical(lit: Literal) -> str:
     return _shown(lit, category_of)
 
 
-def _role(lit: Literal, ctx: RankContext) -> str:
-    """``+Pred(roles)``: Robot as ``R``, a described object as its ``d<k>``, any other as
-    ``o`` (or, with ``ctx.derived``, as :func:`_derived_role` names it); a state literal
-    without its state name."""
+def _named(lit: Literal, name: Callable[[str], str]) -> str:
+    """``+Pred(names)``: the robot as ``R``, any other object as ``name`` says; a state
+    literal without its state name."""
     args = lit.atom.args
     n = 1 if lit.atom.pred == "state" else len(args)
-    shown = [
-        "R" if a == ROBOT else ctx.described.get(a) or _derived_role(a, ctx) for a in args[:n]
-    ]
+    shown = ["R" if a == ROBOT else name(a) for a in args[:n]]
     return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
+
+
+def _role(lit: Literal, ctx: RankContext) -> str:
+    """A literal over roles (:func:`_named`): a described object as its ``d<k>``, any other
+    as ``o`` (or, with ``ctx.derived``, as :func:`_derived_role` names it)."""
+    return _named(lit, lambda a: ctx.described.get(a) or _derived_role(a, ctx))
 
 
 def _derived_role(obj: str, ctx: RankContext) -> str:
@@ -215,10 +218,11 @@ def indicators(
     for o in form.objects:
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
+    lx = "lx" not in skip and bool(ctx.classes)
+    roles = [_role(lit, ctx) for lit in post] if lx or "rg" not in skip else []
     if "rg" not in skip:
-        out.extend(f"rg|{_role(lit, ctx)}" for lit in post)
-    if "lx" not in skip and ctx.classes:
-        roles = [_role(lit, ctx) for lit in post]
+        out.extend(f"rg|{r}" for r in roles)
+    if lx:
         out.extend(f"lx|{c}|{r}" for c in ctx.classes for r in roles)
     if not {"ws", "wp"} <= skip:
         out.extend(_word_indicators(ctx, post, skip))
@@ -235,15 +239,9 @@ def _relation_indicators(ctx: RankContext, post: Iterable[Literal]) -> list[str]
     ``rw|in|+Grasping(R,L)``)."""
     out: list[str] = []
     for word, left, right in ctx.relations:
-        named = {f"d{left}": "L", f"d{right}": "T"}
-        for lit in post:
-            args = lit.atom.args
-            n = 1 if lit.atom.pred == "state" else len(args)
-            shown = [
-                "R" if a == ROBOT else named.get(ctx.described.get(a, ""), "o") for a in args[:n]
-            ]
-            sign = "+" if lit.positive else "-"
-            out.append(f"rw|{word}|{sign}{lit.atom.pred}({','.join(shown)})")
+        linked = {f"d{left}": "L", f"d{right}": "T"}
+        names = defaultdict(lambda: "o", {o: linked.get(r, "o") for o, r in ctx.described.items()})
+        out.extend(f"rw|{word}|{_named(lit, names.__getitem__)}" for lit in post)
     return out
 
 

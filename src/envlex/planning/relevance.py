@@ -87,8 +87,7 @@ def neighbourhood(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
         if o in keep:
             continue
         keep.add(o)
-        # a host's name is a prefix of its part's, followed by a capital (Tv_1 of Tv_1Remote_1)
-        hosts = (o[:i] for i in range(1, len(o)) if o[i].isupper() and o[:i] in present)
+        hosts = (h for h in (o[:i] for i in range(1, len(o))) if h in present and part_of(o, h))
         parts = (m for m in _after(names, o) if part_of(m, o))
         frontier.extend(x for x in (*hosts, *parts, *supports.get(o, ())) if x not in keep)
     return frozenset(keep)
