@@ -19,6 +19,7 @@ from envlex.language.grounding import (
     grounding_items,
     item_table,
 )
+from envlex.language.lexical import wordnet, wup_similarity
 from envlex.language.name_match import name_words, wordnet_similarity
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.instruction import Description
@@ -93,6 +94,20 @@ def test_wordnet_synonymy_and_hyponymy() -> None:
     assert wordnet_similarity("couch", "loveseat") > wordnet_similarity("couch", "armchair") > 0
     assert wordnet_similarity("couch", "pillow") == 0.0
     assert wordnet_similarity("television", "tv") == 1.0
+
+
+def test_wup_similarity_is_nltks_wu_palmer() -> None:
+    # every pair of senses of household nouns, and of the first senses of household verbs
+    # (whose hierarchies nltk joins under a simulated root), both orders: the kept tables
+    # must give nltk's score to the last bit, since ρ and the verb neighbours depend on it
+    nouns = "cup mug kettle pot stove fridge sink faucet couch sofa pillow tv book bag chips"
+    verbs = "take grab put place fill pour boil heat microwave nuke turn switch open wash throw"
+    senses = [s for w in nouns.split() for s in wordnet().synsets(w, "n")]
+    senses += [s for w in verbs.split() for s in wordnet().synsets(w, "v")[:4]]
+    pairs = [(x, y) for x in senses for y in senses]
+    assert len(pairs) > 10000
+    ours = [wup_similarity(x, y) for x, y in pairs]
+    assert ours == [x.wup_similarity(y) or 0.0 for x, y in pairs]
 
 
 def test_pronoun_prefers_recently_used_objects() -> None:

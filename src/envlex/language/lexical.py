@@ -239,3 +239,78 @@ def verb_key(verb: str) -> str:
 def synsets(word: str, pos: str | None = "n") -> tuple[Any, ...]:
     """WordNet synsets of ``word`` (multi-word names joined with ``_``)."""
     return tuple(wordnet().synsets(word.lower().replace(" ", "_"), pos=pos))
+
+
+# --------------------------------------------------------------------------- Wu-Palmer
+
+#: nltk's simulated root of the verb hierarchies (which have no common top): below every
+#: verb's highest hypernyms, at depth 0, named ``*ROOT*``.
+_ROOT = object()
+_PATHS: dict[Any, Mapping[Any, int]] = {}
+
+
+def _hypernym_paths(s: Any) -> Mapping[Any, int]:
+    """Each hypernym of ``s`` (instance hypernyms too, and ``s`` itself) with its least
+    distance from ``s``: the table nltk builds anew for every distance it computes (three
+    times per Wu-Palmer score); kept per synset here, as WordNet does not change."""
+    found = _PATHS.get(s)
+    if found is None:
+        table: dict[Any, int] = {}
+        frontier, depth = [s], 0
+        while frontier:
+            nxt = []
+            for x in frontier:
+                if x not in table:
+                    table[x] = depth
+                    nxt.extend(x.hypernyms())
+                    nxt.extend(x.instance_hypernyms())
+            frontier, depth = nxt, depth + 1
+        found = _PATHS[s] = table
+    return found
+
+
+def _name(s: Any) -> str:
+    return "*ROOT*" if s is _ROOT else str(s.name())
+
+
+def _min_depth(s: Any) -> int:
+    return 0 if s is _ROOT else int(s.min_depth())
+
+
+def _distance(a: Any, b: Any, root: bool) -> int | None:
+    # nltk's shortest_path_distance(a, b, simulate_root=root), b a common hypernym of a
+    if b is not _ROOT and a == b:
+        return 0
+    pa = _hypernym_paths(a)
+    via_root = max(pa.values()) + 1 if root else None  # a's table with the root added
+    if b is _ROOT:
+        return via_root
+    pb = _hypernym_paths(b)
+    best = min((d + pb[s] for s, d in pa.items() if s in pb), default=None)
+    if via_root is not None:
+        both = via_root + max(pb.values()) + 1
+        best = both if best is None else min(best, both)
+    return best
+
+
+def wup_similarity(x: Any, y: Any) -> float:
+    """nltk's ``x.wup_similarity(y) or 0.0`` (WordNet 3.0, simulated root for verbs), with
+    the hypernym tables kept per synset: the same steps — the common hypernyms of greatest
+    ``min_depth``, the first by name unless ``x`` is one, its ``max_depth``, the shortest
+    distances to it — and the same arithmetic, so every score is nltk's to the last bit
+    (tests/test_grounding.py compares them); several times faster once the tables exist."""
+    root = x.pos() != "n" or y.pos() != "n"  # nltk's _needs_root for WordNet 3.0
+    px, py = _hypernym_paths(x), _hypernym_paths(y)
+    common: list[Any] = [s for s in px if s in py]
+    if root:
+        common.append(_ROOT)
+    if not common:
+        return 0.0
+    deepest = max(_min_depth(s) for s in common)
+    lowest = sorted((s for s in common if _min_depth(s) == deepest), key=_name)
+    subsumer = x if x in lowest else lowest[0]
+    depth = 1 if subsumer is _ROOT else subsumer.max_depth() + 1
+    len1, len2 = _distance(x, subsumer, root), _distance(y, subsumer, root)
+    if len1 is None or len2 is None:
+        return 0.0
+    return (2.0 * depth) / ((len1 + depth) + (len2 + depth))

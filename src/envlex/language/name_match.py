@@ -17,7 +17,7 @@ from functools import lru_cache
 from typing import Any
 
 from envlex.language.alignment import description_key
-from envlex.language.lexical import lemma, synsets, words
+from envlex.language.lexical import lemma, synsets, words, wup_similarity
 from envlex.world.environment import category_of
 from envlex.world.instruction import Description
 
@@ -186,7 +186,7 @@ def wordnet_similarity(a: str, b: str) -> float:
     if d_up <= 3:
         best = max(best, 0.8 - 0.1 * d_up)
     if best == 0.0:
-        wup = max((x.wup_similarity(y) or 0.0) for x in sa for y in sb)
+        wup = max(wup_similarity(x, y) for x in sa for y in sb)
         if wup > 0.7:
             best = 0.5 * (wup - 0.7) / 0.3
     return best

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from functools import lru_cache
 
-from envlex.language.lexical import synsets
+from envlex.language.lexical import synsets, wup_similarity
 
 #: Senses of each verb compared (WordNet orders them by frequency).
 SENSES = 3
@@ -35,7 +35,7 @@ def verb_similarity(a: str, b: str) -> float:
     sa, sb = synsets(a, "v")[:SENSES], synsets(b, "v")[:SENSES]
     for i, x in enumerate(sa):
         for j, y in enumerate(sb):
-            s = (x.wup_similarity(y) or 0.0) * SENSE_DECAY ** (i + j)
+            s = wup_similarity(x, y) * SENSE_DECAY ** (i + j)
             best = max(best, s)
     return best
 
