@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from envlex.bench.planner_table import choose_default
+from envlex.bench.run import import_rows
 from envlex.bench.scale import replicated, with_boxes
 from envlex.config import PROJECT_ROOT
 from envlex.world.envfile import read_environment_file
@@ -44,3 +45,24 @@ def test_the_default_rule_of_the_planner_table() -> None:
     ]
     assert choose_default(rows) == "chosen"
     assert choose_default(rows[1:3]) is None
+
+
+def test_import_profile_lists_deep_third_party_packages() -> None:
+    # `python -X importtime` nests by two spaces a level: nltk, imported four levels below
+    # envlex.pipeline, is listed with its own cost; deeper envlex and stdlib modules are not
+    out = "\n".join(
+        [
+            "import time: self [us] | cumulative | imported package",
+            "import time:      2208 |     366227 |         nltk",  # depth 4
+            "import time:       300 |      40000 |     json",
+            "import time:       100 |      30000 |     envlex.model.stats",
+            "import time:      3864 |     370090 |   envlex.language.lexical",
+            "import time:       400 |     805305 | envlex.pipeline",
+            "import time:       900 |       5000 | envlex.cli",
+        ]
+    )
+    rows = import_rows(out)
+    assert rows[0] == (0.810305, "(all imports)")
+    assert (0.370090, "  envlex.language.lexical") in rows
+    assert rows[-1] == (0.366227, "(package) nltk")
+    assert not any("json" in n or "stats" in n for _, n in rows)

@@ -106,7 +106,9 @@ def _import_profile(ex_id: int, cfg: Path, model: Path, ctx: BenchContext) -> li
     """``python -X importtime`` of one warm ``envlex run``: the top entries by cumulative time.
 
     Only modules imported at the top level of their importer are listed once, with the
-    time of everything they imported in turn."""
+    time of everything they imported in turn; and every third-party package (a name without
+    a dot, outside envlex and the standard library), however deep its import, so that nltk
+    or networkx shows its whole cost even when an envlex module imports it."""
     import os
     import subprocess
 
@@ -114,14 +116,25 @@ def _import_profile(ex_id: int, cfg: Path, model: Path, ctx: BenchContext) -> li
     argv += ["--example", str(ex_id), "--model", str(model), "--json"]
     argv += ["--parser", ctx.option("parser")]
     res = subprocess.run(argv, capture_output=True, text=True, env=dict(os.environ))
-    rows = []
-    for line in res.stderr.splitlines():
+    return import_rows(res.stderr)
+
+
+def import_rows(importtime: str) -> list[tuple[float, str]]:
+    """The rows :func:`_import_profile` reports from ``python -X importtime``'s output:
+    all imports, the top modules to depth 1, then third-party packages at any depth."""
+    rows, packages = [], []
+    for line in importtime.splitlines():
         if not line.startswith("import time:") or "|" not in line:
             continue
         _, cumulative, raw = line[len("import time:") :].split("|")
         depth = (len(raw) - len(raw.lstrip()) - 1) // 2  # two spaces per level below the top
-        if cumulative.strip().isdigit() and depth <= 1:
-            rows.append((int(cumulative) / 1e6, depth, raw.strip()))
+        if not cumulative.strip().isdigit():
+            continue
+        name, seconds = raw.strip(), int(cumulative) / 1e6
+        if depth <= 1:
+            rows.append((seconds, depth, name))
+        elif "." not in name and name not in sys.stdlib_module_names and seconds >= 0.01:
+            packages.append((seconds, f"(package) {name}"))
     total = sum(s for s, d, _ in rows if d == 0)
     top = sorted(((s, ("  " * d) + n) for s, d, n in rows), reverse=True)[:12]
-    return [(total, "(all imports)"), *top]
+    return [(total, "(all imports)"), *top, *sorted(packages, reverse=True)]
