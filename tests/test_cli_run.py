@@ -312,6 +312,19 @@ def test_good_run_json_and_pddl(work: Path, demo_model: Path) -> None:
     assert (out / "domain.pddl").read_text().lstrip().startswith(("(define", ";"))
     problem = (out / "clause-01.pddl").read_text()
     assert "(:goal" in problem and "(:init" in problem
+    # the problem the planner got first: the same goal over fewer objects
+    pruned = (out / "clause-01.pruned.pddl").read_text()
+    assert "planner got first" in pruned and "clause-01.pddl" in pruned
+
+    def goal_and_objects(text: str) -> tuple[str, int]:
+        body = text[text.index("(:objects") : text.index("(:init")]
+        return text[text.index("(:goal") :], len(body.split())
+
+    assert goal_and_objects(pruned)[0] == goal_and_objects(problem)[0]
+    assert goal_and_objects(pruned)[1] < goal_and_objects(problem)[1]
+    from pddl import parse_problem  # a PDDL reader other than envlex's accepts it
+
+    assert parse_problem(out / "clause-01.pruned.pddl").goal
 
 
 def test_text_without_a_clause_exits_3(demo_model: Path, capsys) -> None:  # type: ignore[no-untyped-def]

@@ -86,6 +86,8 @@ def test_run_links_give_picture_and_pddl(client) -> None:
     assert "(:goal" in problem and answer["clauses"][0]["postcondition"] in problem
     plan = client.get(first["plan"]).text.splitlines()
     assert plan == [f"({a.lower()})" for a in answer["clauses"][0]["plan"]]
+    pruned = client.get(first["pruned_problem"]).text  # the demo home has more than the goal
+    assert "planner got first" in pruned and pruned.count("(:goal") == 1
     assert client.get(links["domain"].replace("domain.pddl", "..%2Fenvlex.toml")).status_code == 404
     assert client.get("/api/runs/0123456789abcdef/picture.svg").status_code == 404
 

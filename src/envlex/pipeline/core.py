@@ -106,9 +106,11 @@ def carry_out(
     timings: Mapping[str, float] | None = None,
     planner_stats: Callable[[], dict[str, Any]] | None = None,
     text_id: str = "run",
+    prune: bool = False,
 ) -> RunReport:
     """Carry out ``clauses`` with ``system.predict`` and build the report (with ``emit_dir``,
-    also write the domain and each grounded clause's problem and plan there)."""
+    also write the domain and each grounded clause's problem and plan there, and with
+    ``prune`` each pruned problem the planner got first)."""
     times = dict(timings or {})
     start = time.perf_counter()
     pred = system.predict(TextInput(text_id, text, tuple(clauses), env))
@@ -120,7 +122,7 @@ def carry_out(
     files: dict[int, str] = {}
     if emit_dir is not None:
         t0 = time.perf_counter()
-        files = write_pddl(emit_dir, env, clauses, traces, simulator)
+        files = write_pddl(emit_dir, env, clauses, traces, simulator, prune=prune)
         times["emit_pddl_s"] = time.perf_counter() - t0
     reports = tuple(
         ClauseReport(i, c, tr, describe_origin(tr, origin_lookup), files.get(i, ""))
@@ -340,4 +342,5 @@ class Pipeline:
                 timings=timings,
                 planner_stats=self.planner_stats,
                 text_id=text_id,
+                prune=self.planning.prune,
             )

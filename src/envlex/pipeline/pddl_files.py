@@ -13,6 +13,7 @@ from pathlib import Path
 
 from envlex.errors import InputError
 from envlex.planning.pddl import domain_text, problem_text
+from envlex.planning.relevance import prune as prune_env
 from envlex.protocols import Simulator
 from envlex.semantics.logical_form import parse_postcondition
 from envlex.world.action import Action
@@ -26,14 +27,18 @@ def write_pddl(
     clauses: Sequence[Clause],
     traces: Sequence[ClauseTrace],
     simulator: Simulator,
+    *,
+    prune: bool = False,
 ) -> dict[int, str]:
     """Write ``domain.pddl`` and ``clause-NN.pddl`` (+ ``.plan``) per grounded clause.
 
     Each problem starts from the environment the clause's plan ran in (the earlier plans
-    simulated), with the whole home: the planner itself first got the same problem with
-    only the goal's neighbourhood (``[planning] prune``, :mod:`envlex.planning.relevance`),
-    whose plan this one accepts too. Returns the problem file of each grounded clause, by
-    clause index.
+    simulated), with the whole home. With ``prune`` (``[planning] prune``) the planner first
+    got the same problem with only the goal's neighbourhood (:mod:`envlex.planning.relevance`),
+    and its plan was checked in the whole home: that problem is ``clause-NN.pruned.pddl``,
+    written where the pruning left something out, so that a PDDL planner run by hand on it
+    sees what envlex's planner saw. Returns the (whole-home) problem file of each grounded
+    clause, by clause index.
     """
     prepare_directory(out_dir)
     _write(out_dir / MARKER, "written by envlex run --emit-pddl; its files are replaced\n")
@@ -50,6 +55,15 @@ def write_pddl(
                 f"; goal (postcondition): {tr.postcondition}\n"
             )
             _write(out_dir / f"{name}.pddl", head + text)
+            small = prune_env(env, goal) if prune else env
+            if small is not env:
+                note = (
+                    f"; the problem the planner got first: the goal's neighbourhood only, "
+                    f"{len(small.objects)} of the home's {len(env.objects)} objects; its plan "
+                    f"is checked in the whole home, {name}.pddl\n"
+                )
+                pruned = problem_text(small, goal, name=f"envlex-{name}-pruned")
+                _write(out_dir / f"{name}.pruned.pddl", head + note + pruned)
             plan = "".join(f"({a.lower()})\n" for a in tr.plan) or "; empty plan\n"
             _write(out_dir / f"{name}.plan", plan)
             written[i] = str(out_dir / f"{name}.pddl")
@@ -61,7 +75,7 @@ def write_pddl(
 
 #: The file that marks a directory envlex wrote PDDL into.
 MARKER = ".envlex-pddl"
-_OURS = ("domain.pddl", "clause-*.pddl", "clause-*.plan")
+_OURS = ("domain.pddl", "clause-*.pddl", "clause-*.plan")  # also clause-NN.pruned.pddl
 
 
 def prepare_directory(out_dir: Path) -> None:

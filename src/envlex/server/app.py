@@ -7,7 +7,8 @@
 ``POST /api/run``                          ``{"text", "home" | "environment" | "example"}`` →
                                            the object of ``envlex run --json`` + ``links``
 ``GET /api/runs/{id}/picture.svg``         before/after picture of a run
-``GET /api/runs/{id}/files/{name}``        ``domain.pddl``, ``clause-NN.pddl`` / ``.plan``
+``GET /api/runs/{id}/files/{name}``        ``domain.pddl``, ``clause-NN.pddl`` / ``.plan`` /
+                                           ``.pruned.pddl``
 =========================================  ==================================================
 
 Errors are ``{"error": message}``: 400 for bad input (the message the CLI gives for the same
@@ -27,7 +28,7 @@ from starlette.concurrency import run_in_threadpool
 from envlex.server.service import MAX_BODY, RequestError, RunService
 
 _RUN_ID = re.compile(r"^[0-9a-f]{16}$")
-_FILE = re.compile(r"^(domain\.pddl|clause-\d{2}\.(pddl|plan))$")
+_FILE = re.compile(r"^(domain\.pddl|clause-\d{2}\.(pddl|plan|pruned\.pddl))$")
 
 
 def page_html() -> str:

@@ -217,6 +217,7 @@ class RunService:
                 [c.clause for c in rep.clauses],
                 [c.trace for c in rep.clauses],
                 self.pipe.simulator,
+                prune=self.pipe.planning.prune,
             )
             return {p.name: p.read_text(encoding="utf-8") for p in sorted(Path(tmp).iterdir())}
 
@@ -227,13 +228,14 @@ class RunService:
         for c in rep.clauses:
             name = f"clause-{c.index + 1:02d}"
             if f"{name}.pddl" in files:
-                clauses.append(
-                    {
-                        "index": c.index + 1,
-                        "problem": f"{base}/files/{name}.pddl",
-                        "plan": f"{base}/files/{name}.plan",
-                    }
-                )
+                links = {
+                    "index": c.index + 1,
+                    "problem": f"{base}/files/{name}.pddl",
+                    "plan": f"{base}/files/{name}.plan",
+                }
+                if f"{name}.pruned.pddl" in files:  # what the planner got first
+                    links["pruned_problem"] = f"{base}/files/{name}.pruned.pddl"
+                clauses.append(links)
         return {
             "run": run_id,
             "picture": f"{base}/picture.svg",
