@@ -317,11 +317,35 @@ def test_scores_and_fits_do_not_depend_on_the_order_of_the_indicators() -> None:
     assert np.array_equal(one.sparse, other.sparse) and np.array_equal(one.dense, other.dense)
 
 
+def test_an_f2_target_prefers_the_candidate_that_holds_more_of_the_demonstration() -> None:
+    """Demonstrated: grasp and open. A lone grasp has Jaccard 1/2 and F2 5/9; grasp and open
+    with three literals more has Jaccard 2/5 and F2 10/13: "closest" puts the first first,
+    "f2" the second (recall counts four times precision)."""
+    from envlex.world.outcome import f_beta
+
+    gold = {"grasp", "open"}
+    short, long = {"grasp"}, {"grasp", "open", "near", "on", "in"}
+    assert f_beta(short, gold, 2.0) == pytest.approx(5 / 9)
+    assert f_beta(long, gold, 2.0) == pytest.approx(10 / 13)
+    assert f_beta(set(), set(), 2.0) == 1.0 and f_beta({"near"}, gold, 2.0) == 0.0
+
+    def item(name: str, cands: set[str]) -> RankItem:
+        jac = len(cands & gold) / len(cands | gold)
+        return RankItem(np.zeros(N_FEATURES), (name,), jac, f_beta(cands, gold, 2.0))
+
+    lists = [[item("va|put|short", short), item("va|put|long", long)] for _ in range(4)]
+    closest, f2 = fit(lists, l2=1e-3), fit(lists, l2=1e-3, target="f2")
+    assert f2.meta["target"] == "f2"
+    c, f = closest.index, f2.index
+    assert closest.sparse[c["va|put|short"]] > closest.sparse[c["va|put|long"]]
+    assert f2.sparse[f["va|put|long"]] > f2.sparse[f["va|put|short"]]
+
+
 def test_an_unknown_ranker_target_in_the_configuration_fails_before_training() -> None:
     from envlex.errors import InputError
     from envlex.model.train import TrainConfig
 
     assert TrainConfig.from_config({"ranker_target": "soft"}).ranker_target == "soft"
     assert TrainConfig.from_config(None).ranker_target == "closest"
-    with pytest.raises(InputError, match="ranker_target must be one of: closest, soft"):
+    with pytest.raises(InputError, match="ranker_target must be one of: closest, soft, f2"):
         TrainConfig.from_config({"ranker_target": "best"})

@@ -38,8 +38,9 @@ from envlex.semantics.logical_form import LogicalForm
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause
 
-#: What :func:`fit` puts first: the closest candidates, or all ∝ Jaccard² ("soft").
-TARGETS: tuple[str, ...] = ("closest", "soft")
+#: What :func:`fit` puts first: the closest candidates, all ∝ Jaccard² ("soft"), or the
+#: candidates of best F2 with the demonstration ("f2": recall counts four times precision).
+TARGETS: tuple[str, ...] = ("closest", "soft", "f2")
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,7 @@ class RankItem:
     feats: np.ndarray
     names: tuple[str, ...]
     quality: float
+    f2: float = 0.0  # F2 of the postcondition against the demonstrated one (target "f2")
 
 
 @dataclass(frozen=True)
@@ -203,7 +205,8 @@ def fit(
     (uniform over ties; lists whose best Jaccard is 0 are left out) minus ``l2``·|θ|²; the
     indicator families ``drop`` get no weight (they then count 0 when scoring).
     ``target = "soft"``: each list's target is spread over its candidates ∝ Jaccard²
-    instead (a near miss counts too)."""
+    instead (a near miss counts too); ``"f2"``: the candidates of best F2 are the target
+    (a candidate that holds more of the demonstrated change beats a shorter, tighter one)."""
     if target not in TARGETS:
         raise ValueError(f"unknown ranker target {target!r} (one of {', '.join(TARGETS)})")
     import scipy.optimize
@@ -218,6 +221,9 @@ def fit(
     best = np.maximum.reduceat(quality, starts)
     if target == "soft":
         goal = quality**2
+    elif target == "f2":
+        f2 = np.asarray([it.f2 for items in useful for it in items])
+        goal = (f2 == np.repeat(np.maximum.reduceat(f2, starts), sizes)).astype(float)
     else:
         goal = (quality == np.repeat(best, sizes)).astype(float)
     goal /= np.repeat(np.add.reduceat(goal, starts), sizes)

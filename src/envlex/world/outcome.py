@@ -47,6 +47,20 @@ def jaccard(a: Iterable[Hashable], b: Iterable[Hashable]) -> float:
     return len(sa & sb) / len(union)
 
 
+def f_beta(predicted: Iterable[Hashable], gold: Iterable[Hashable], beta: float) -> float:
+    """F_β of ``predicted`` against ``gold`` (recall weighs β² times precision); 1 when both
+    are empty, 0 when only one is."""
+    sp, sg = set(predicted), set(gold)
+    if not sp and not sg:
+        return 1.0
+    hit = len(sp & sg)
+    if not hit:
+        return 0.0
+    precision, recall = hit / len(sp), hit / len(sg)
+    b2 = beta * beta
+    return (1 + b2) * precision * recall / (b2 * precision + recall)
+
+
 def changed_atoms(initial: Environment, final: Environment) -> frozenset[Atom]:
     """Atoms whose truth value differs between two environments."""
     return initial.changed(final)
