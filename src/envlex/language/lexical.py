@@ -298,7 +298,8 @@ def wup_similarity(x: Any, y: Any) -> float:
     the hypernym tables kept per synset: the same steps — the common hypernyms of greatest
     ``min_depth``, the first by name unless ``x`` is one, its ``max_depth``, the shortest
     distances to it — and the same arithmetic, so every score is nltk's to the last bit
-    (tests/test_grounding.py compares them); several times faster once the tables exist."""
+    (tests/test_grounding.py compares them); each table is built once per synset, where nltk
+    builds three per score."""
     root = x.pos() != "n" or y.pos() != "n"  # nltk's _needs_root for WordNet 3.0
     px, py = _hypernym_paths(x), _hypernym_paths(y)
     common: list[Any] = [s for s in px if s in py]
