@@ -251,8 +251,8 @@ _PATHS: dict[Any, Mapping[Any, int]] = {}
 
 def _hypernym_paths(s: Any) -> Mapping[Any, int]:
     """Each hypernym of ``s`` (instance hypernyms too, and ``s`` itself) with its least
-    distance from ``s``: the table nltk builds anew for every distance it computes (three
-    times per Wu-Palmer score); kept per synset here, as WordNet does not change."""
+    distance from ``s``: the table nltk builds anew for both synsets of every distance it
+    computes (four per Wu-Palmer score); kept per synset here, as WordNet does not change."""
     found = _PATHS.get(s)
     if found is None:
         table: dict[Any, int] = {}
@@ -299,7 +299,7 @@ def wup_similarity(x: Any, y: Any) -> float:
     ``min_depth``, the first by name unless ``x`` is one, its ``max_depth``, the shortest
     distances to it — and the same arithmetic, so every score is nltk's to the last bit
     (tests/test_grounding.py compares them); each table is built once per synset, where nltk
-    builds three per score."""
+    builds four per score."""
     root = x.pos() != "n" or y.pos() != "n"  # nltk's _needs_root for WordNet 3.0
     px, py = _hypernym_paths(x), _hypernym_paths(y)
     common: list[Any] = [s for s in px if s in py]
