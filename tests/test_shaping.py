@@ -107,3 +107,43 @@ def test_solve_goal_shapes_the_plan_and_keeps_the_planners() -> None:
         GoalSolver(planner, None, PlanningConfig(DEFAULT_STEPS, False))
     with pytest.raises(InputError, match="unknown step"):
         solve_goal(env, goal, planner, SIM, shaping=("teleport",))
+
+
+def test_release_unasked_lets_go_of_what_the_goal_does_not_hold() -> None:
+    """Taking the kettle off the sink: the planner grasps it and stops; the goal does not ask
+    to hold it, so the robot lets go right after its last use of it. An object the goal asks
+    for, or one held before the plan, stays held."""
+    from envlex.planning.shaping import release_unasked
+
+    off = Literal(atom("On", "Kettle", "Sink"), False)
+    env = _kitchen(atom("On", "Kettle", "Sink"), atom("In", "Coke_1", "Fridge"))
+    plan = _acts("moveto Kettle", "grasp Kettle")
+    out = release_unasked(env, plan, SIM, [off])
+    assert [str(a) for a in out] == ["moveto Kettle", "grasp Kettle", "release Kettle"]
+    assert SIM.run(env, out).env.holds([off])
+    held = Literal(atom("Grasping", "Robot", "Kettle"))
+    assert release_unasked(env, plan, SIM, [off, held]) == tuple(plan)
+    before = _kitchen(atom("Grasping", "Robot", "Coke_1"), atom("On", "Kettle", "Sink"))
+    out = release_unasked(before, plan, SIM, [off])
+    assert [str(a) for a in out][-1] == "release Kettle" and "release Coke_1" not in map(str, out)
+    # the release comes right after the object's last action, before what follows
+    walk = _acts("moveto Kettle", "grasp Kettle", "moveto Fridge")
+    assert [str(a) for a in release_unasked(env, walk, SIM, [off])] == [
+        "moveto Kettle",
+        "grasp Kettle",
+        "release Kettle",
+        "moveto Fridge",
+    ]
+    with pytest.raises(ValueError, match="needs the goal"):
+        shape(env, plan, SIM, ["release_unasked"])
+    assert shape(env, plan, SIM, ["release_unasked"], goal=[off])[-1] == Action(
+        "release", ("Kettle",)
+    )
+
+
+def test_the_envlex_system_keeps_release_unasked_after_its_learned_style() -> None:
+    from envlex.model.envlex_system import learned_shaping
+
+    assert learned_shaping(DEFAULT_STEPS) == ("learned_style",)
+    steps = configured_steps({"planning": {"shaping": [*DEFAULT_STEPS, "release_unasked"]}})
+    assert learned_shaping(steps) == ("learned_style", "release_unasked")

@@ -45,7 +45,7 @@ from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model
 from envlex.planning.planners import PlanResult, PlanStatus
 from envlex.planning.realize import DemonstrationIndex, How, realize
-from envlex.planning.shaping import LEARNED_STYLE
+from envlex.planning.shaping import LEARNED_STYLE, RELEASE_UNASKED
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution
 from envlex.protocols import Grounder, Planner, Simulator
 from envlex.semantics.backoff import BackoffEntries, VerbBackoff
@@ -107,6 +107,12 @@ class Realizer:
         )
 
 
+def learned_shaping(configured: tuple[str, ...]) -> tuple[str, ...]:
+    """The envlex system's plan shaping: the learned style in place of the hand steps, then
+    :data:`~envlex.planning.shaping.RELEASE_UNASKED` when the configuration names it."""
+    return (LEARNED_STYLE, *(s for s in configured if s == RELEASE_UNASKED))
+
+
 def make_envlex_system(
     key: str,
     model: Model,
@@ -126,7 +132,7 @@ def make_envlex_system(
     if chosen.learned_style:
         if style is None:
             raise InputError("the model has no learned plan style (retrain it)")
-        planning = replace(planning, shaping=(LEARNED_STYLE,))
+        planning = replace(planning, shaping=learned_shaping(planning.shaping))
     solver = GoalSolver(planner, simulator, planning, style=style)
     extra: dict[str, Any] = {"solve": solver}
     if chosen.realize:

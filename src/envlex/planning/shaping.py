@@ -201,14 +201,46 @@ STEPS: Mapping[str, Step] = {
 #: solver that names it must be given a style.
 LEARNED_STYLE = "learned_style"
 
+#: The step that needs the goal (:func:`release_unasked`).
+RELEASE_UNASKED = "release_unasked"
+
+
+def release_unasked(
+    env: Environment, actions: Sequence[Action], sim: Simulator, goal: Iterable[Literal]
+) -> tuple[Action, ...]:
+    """``actions`` that also let go of what the plan picked up and the goal does not ask the
+    robot to hold, each ``release`` right after the object's last action.
+
+    A training postcondition is everything a demonstrated segment changed, so one without
+    ``(Grasping Robot X)`` comes from a segment that ended with X put down or let go, as in
+    the demonstrations' frequent "grasp X, release X" (taking X off what it stood on). The
+    planner reaches ``!(On X Y)`` by grasping X and stops there. An object the robot held
+    before the plan is left alone. A release is kept only when the plan still runs and reaches
+    ``goal``."""
+    acts = tuple(actions)
+    goal = frozenset(goal)
+    asked = {lit.atom.args[1] for lit in goal if lit.positive and lit.atom.pred == "Grasping"}
+    before = _held(env)
+    for obj in sorted(_held(sim.run(env, acts).env) - before - asked):
+        last = max((i for i, a in enumerate(acts) if obj in a.objects), default=len(acts) - 1)
+        new = (*acts[: last + 1], Action("release", (obj,)), *acts[last + 1 :])
+        res = sim.run(env, new)
+        if not res.inapplicable and res.env.holds(goal):
+            acts = new
+    return acts
+
+
+def _held(env: Environment) -> set[str]:
+    return {a.args[1] for a in env.atoms if a.pred == "Grasping" and a.args[0] == ROBOT}
+
 
 def check_steps(names: Sequence[str]) -> tuple[str, ...]:
     """``names`` as a tuple, or :class:`InputError` naming an unknown step."""
-    unknown = [n for n in names if n not in STEPS and n != LEARNED_STYLE]
+    unknown = [n for n in names if n not in STEPS and n not in (LEARNED_STYLE, RELEASE_UNASKED)]
     if unknown:
         raise InputError(
             f"[planning] shaping: unknown step(s) {', '.join(map(repr, unknown))}; "
-            f"known: {', '.join([*STEPS, LEARNED_STYLE])}"
+            f"known: {', '.join([*STEPS, LEARNED_STYLE, RELEASE_UNASKED])}"
         )
     return tuple(names)
 
@@ -230,6 +262,10 @@ def shape(
             if style is None:
                 raise ValueError(f"shaping step {LEARNED_STYLE!r} needs a style")
             acts = style.apply(env, acts, simulator, goal)
+        elif name == RELEASE_UNASKED:
+            if goal is None:
+                raise ValueError(f"shaping step {RELEASE_UNASKED!r} needs the goal")
+            acts = release_unasked(env, acts, simulator, goal)
         else:
             acts = STEPS[name](env, acts, simulator)
     return acts
