@@ -228,3 +228,49 @@ def test_best_first_equals_a_full_sort_by_score_then_text():
         scored = [(float(rng.choice([0.0, 0.5, 1.0])), f) for f in forms]
         full = [f for _, _, f in sorted((-s, str(f), f) for s, f in scored)][: max(keep, 0)]
         assert _best_first(scored, keep) == full
+
+
+def test_atom_index_answers_as_a_scan_of_every_atom() -> None:
+    """The index of true atoms gives, for every literal, variable and object, the answer of
+    checking each atom in turn: the variable's positions hold the object, the constants
+    agree, other variables are free (a variable twice must be the object twice)."""
+    import itertools
+    import random
+
+    from envlex.world.environment import Literal
+
+    def scan(lit: Literal, var: str, obj: str, env: Environment) -> bool:
+        args = lit.atom.args
+        return any(
+            len(a.args) == len(args)
+            and all(
+                (y == obj) if x == var else (x.startswith("?") or x == y)
+                for x, y in zip(args, a.args, strict=True)
+            )
+            for a in env.atoms
+            if a.pred == lit.atom.pred
+        )
+
+    rng = random.Random(5)
+    names = ["Mug_1", "Bowl_1", "Table_1", "Counter_1", "Fridge_1", "Robot"]
+    atoms = {atom("On", *rng.sample(names, 2)) for _ in range(12)}
+    atoms |= {atom("Near", "Robot", n) for n in names[:3]} | {atom("On", "Mug_1", "Mug_1")}
+    atoms |= {atom("state", "Fridge_1", "IsOpen"), atom("In", "Bowl_1", "Fridge_1")}
+    env = _env([ObjectInfo(n, G | ON) for n in names if n != "Robot"], *atoms)
+    index = inst_mod._AtomIndex(env)
+    terms = ["?v0", "?v1", "Table_1", "Robot", "Mug_1"]
+    lits = [
+        Literal(atom(p, x, y), positive)
+        for p in ("On", "Near", "In")
+        for x, y in itertools.product(terms, repeat=2)
+        for positive in (True, False)
+    ] + [Literal(atom("state", "?v0", "IsOpen")), Literal(atom("state", "?v0", "IsOn"))]
+    checked = 0
+    for lit in lits:
+        for var in ("?v0", "?v1"):
+            if var not in lit.atom.args:
+                continue
+            for obj in names:
+                assert index.matches(lit, var, obj) == scan(lit, var, obj, env), (lit, var, obj)
+                checked += 1
+    assert checked > 300

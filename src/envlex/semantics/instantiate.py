@@ -105,24 +105,46 @@ def _fits_unary(
     return True
 
 
-def _matches(lit: Literal, var: str, obj: str, atom_args: tuple[str, ...]) -> bool:
-    # Could ``lit`` with ``var`` := ``obj`` be the true atom ``atom_args`` (other variables free)?
-    for x, y in zip(lit.atom.args, atom_args, strict=True):
-        if x == var:
-            if y != obj:
-                return False
-        elif not x.startswith("?") and x != y:
-            return False
-    return True
+class _AtomIndex:
+    """Which values a variable can take in a true atom of ``env`` matching a literal.
+
+    For a literal and one of its variables: the values of the atoms of the literal's
+    predicate at the variable's positions, among those that agree with the literal's constants
+    (its other variables are free). Built once per pattern, so asking for every object of a
+    home costs one pass over the atoms instead of one per object (a home with 1,000 boxes on
+    the counter made the scan quadratic)."""
+
+    def __init__(self, env: Environment) -> None:
+        self._by_pred: dict[str, list[tuple[str, ...]]] = {}
+        for a in env.atoms:
+            self._by_pred.setdefault(a.pred, []).append(a.args)
+        self._found: dict[tuple[object, ...], set[tuple[str, ...]]] = {}
+        self._per_literal: dict[tuple[Literal, str], tuple[int, set[tuple[str, ...]]]] = {}
+
+    def matches(self, lit: Literal, var: str, obj: str) -> bool:
+        """Whether ``lit`` with ``var`` := ``obj`` can be a true atom (other variables free)."""
+        found = self._per_literal.get((lit, var))
+        if found is None:
+            found = self._per_literal[(lit, var)] = self._values(lit, var)
+        n, values = found
+        return (obj,) * n in values
+
+    def _values(self, lit: Literal, var: str) -> tuple[int, set[tuple[str, ...]]]:
+        args = lit.atom.args
+        at = tuple(i for i, x in enumerate(args) if x == var)
+        fixed = tuple((i, x) for i, x in enumerate(args) if x != var and not x.startswith("?"))
+        key = (lit.atom.pred, len(args), at, fixed)
+        values = self._found.get(key)
+        if values is None:
+            values = self._found[key] = {
+                tuple(t[i] for i in at)
+                for t in self._by_pred.get(lit.atom.pred, ())
+                if len(t) == len(args) and all(t[i] == x for i, x in fixed)
+            }
+        return len(at), values
 
 
-def _informative(
-    var: str,
-    obj: str,
-    lits: Sequence[Literal],
-    env: Environment,
-    by_pred: Mapping[str, list[tuple[str, ...]]],
-) -> bool:
+def _informative(var: str, obj: str, lits: Sequence[Literal], atoms: _AtomIndex) -> bool:
     """Whether some literal of ``var`` could change ``env`` with ``var`` := ``obj``.
 
     A negated literal changes something only if its atom can be true now; a positive literal
@@ -134,17 +156,11 @@ def _informative(
         if lit.positive:
             if others:
                 return True
-            if not _matches_any(lit, var, obj, by_pred):
+            if not atoms.matches(lit, var, obj):
                 return True
-        elif _matches_any(lit, var, obj, by_pred):
+        elif atoms.matches(lit, var, obj):
             return True
     return False
-
-
-def _matches_any(
-    lit: Literal, var: str, obj: str, by_pred: Mapping[str, list[tuple[str, ...]]]
-) -> bool:
-    return any(_matches(lit, var, obj, args) for args in by_pred.get(lit.atom.pred, ()))
 
 
 def variable_domains(
@@ -160,14 +176,12 @@ def variable_domains(
     """
     by_var = _variable_literals(entry)
     objs = [n for n in env.names if n != ROBOT]
-    by_pred: dict[str, list[tuple[str, ...]]] = {}
-    for a in env.atoms:
-        by_pred.setdefault(a.pred, []).append(a.args)
+    atoms = _AtomIndex(env)
     anchor = entry.anchor
     out = {}
     for v, lits in by_var.items():
         fit = [o for o in objs if _fits_unary(v, o, lits, env, states)]
-        useful = [o for o in fit if _informative(v, o, lits, env, by_pred)]
+        useful = [o for o in fit if _informative(v, o, lits, atoms)]
         if not useful:
             anc = anchor.get(v)
             ranked = sorted(fit, key=lambda o: (-anchor_compatibility(o, anc, env), o))
