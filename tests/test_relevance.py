@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from envlex.planning.relevance import flow_goal, neighbourhood, prune, sources
+from envlex.planning.relevance import neighbourhood, prune, sources
 from envlex.world.environment import Environment, Literal, ObjectInfo, atom
 
 
@@ -47,11 +47,6 @@ def _home() -> Environment:
 PUT = [Literal(atom("On", "Mug_1", "Table_1"))]
 FILL = [Literal(atom("state", "Mug_1", "Water"))]
 TV = [Literal(atom("state", "Tv_1", "IsOn"))]
-
-
-def test_flow_goals_are_those_about_a_content_or_a_stock() -> None:
-    assert flow_goal(FILL) and flow_goal([Literal(atom("state", "Spoon_1", "ScoopsLeft"), False)])
-    assert not flow_goal(PUT) and not flow_goal(TV)
 
 
 def test_a_goal_without_contents_keeps_what_it_names_and_what_they_stand_on() -> None:

@@ -41,11 +41,6 @@ _SOURCE_FACTS: frozenset[str] = frozenset(
 )
 
 
-def flow_goal(goal: Iterable[Literal]) -> bool:
-    """Whether ``goal`` is about a content or a stock (a state literal naming one)."""
-    return any(lit.atom.pred == "state" and lit.atom.args[1] in FLOW_STATES for lit in goal)
-
-
 def sources(env: Environment, flows: Iterable[str]) -> frozenset[str]:
     """The objects a content or stock of ``flows`` can come from: those holding it, the taps,
     dispensers and ingredients that give it, the portions that hold it, and every scooping
