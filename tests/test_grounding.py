@@ -19,7 +19,7 @@ from envlex.language.grounding import (
     grounding_items,
     item_table,
 )
-from envlex.language.lexical import wordnet, wup_similarity
+from envlex.language.lexical import hypernym_paths, wordnet, wup_similarity
 from envlex.language.name_match import name_words, wordnet_similarity
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.instruction import Description
@@ -108,6 +108,11 @@ def test_wup_similarity_is_nltks_wu_palmer() -> None:
     assert len(pairs) > 10000
     ours = [wup_similarity(x, y) for x, y in pairs]
     assert ours == [x.wup_similarity(y) or 0.0 for x, y in pairs]
+    for s in senses:  # the kept tables are nltk's least hypernym distances
+        least: dict = {}
+        for a, d in s.hypernym_distances():
+            least[a] = min(d, least.get(a, d))
+        assert hypernym_paths(s) == least
 
 
 def test_pronoun_prefers_recently_used_objects() -> None:

@@ -132,12 +132,6 @@ def _object_states(env: Environment) -> Mapping[str, frozenset[str]]:
     return {k: frozenset(v) for k, v in out.items()}
 
 
-@lru_cache(maxsize=512)
-def _held_objects(env: Environment) -> frozenset[str]:
-    # The object in the robot's hand was the last one grasped: "it" often means it.
-    return frozenset(a.args[1] for a in env.atoms if a.pred == "Grasping" and len(a.args) == 2)
-
-
 @dataclass(frozen=True, eq=False)  # identity equality and hashing: usable as a cache key
 class Grounder:
     """ρ(ω, o) with fitted weights and word alignments (see the module docstring)."""
@@ -198,7 +192,7 @@ class Grounder:
         st = state_score(d, _object_states(env).get(obj, frozenset()))
         rec = ctx.recency.get(obj, 0.0) if ctx is not None and ctx.recent else 0.0
         if d.anaphor:
-            held = 1.0 if obj in _held_objects(env) else 0.0
+            held = 1.0 if obj in env.held else 0.0  # the last thing grasped: "it" often means it
             return (static[0], st, static[1], static[2], rec, 0.0, held)
         return (static[0], st, static[1], static[2], 0.0, rec, 0.0)
 

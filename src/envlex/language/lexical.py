@@ -249,7 +249,7 @@ _ROOT = object()
 _PATHS: dict[Any, Mapping[Any, int]] = {}
 
 
-def _hypernym_paths(s: Any) -> Mapping[Any, int]:
+def hypernym_paths(s: Any) -> Mapping[Any, int]:
     """Each hypernym of ``s`` (instance hypernyms too, and ``s`` itself) with its least
     distance from ``s``: the table nltk builds anew for both synsets of every distance it
     computes (four per Wu-Palmer score); kept per synset here, as WordNet does not change."""
@@ -281,11 +281,11 @@ def _distance(a: Any, b: Any, root: bool) -> int | None:
     # nltk's shortest_path_distance(a, b, simulate_root=root), b a common hypernym of a
     if b is not _ROOT and a == b:
         return 0
-    pa = _hypernym_paths(a)
+    pa = hypernym_paths(a)
     via_root = max(pa.values()) + 1 if root else None  # a's table with the root added
     if b is _ROOT:
         return via_root
-    pb = _hypernym_paths(b)
+    pb = hypernym_paths(b)
     best = min((d + pb[s] for s, d in pa.items() if s in pb), default=None)
     if via_root is not None:
         both = via_root + max(pb.values()) + 1
@@ -301,7 +301,7 @@ def wup_similarity(x: Any, y: Any) -> float:
     (tests/test_grounding.py compares them); each table is built once per synset, where nltk
     builds four per score."""
     root = x.pos() != "n" or y.pos() != "n"  # nltk's _needs_root for WordNet 3.0
-    px, py = _hypernym_paths(x), _hypernym_paths(y)
+    px, py = hypernym_paths(x), hypernym_paths(y)
     common: list[Any] = [s for s in px if s in py]
     if root:
         common.append(_ROOT)

@@ -17,7 +17,7 @@ from functools import lru_cache
 from typing import Any
 
 from envlex.language.alignment import description_key
-from envlex.language.lexical import lemma, synsets, words, wup_similarity
+from envlex.language.lexical import hypernym_paths, lemma, synsets, words, wup_similarity
 from envlex.world.environment import category_of
 from envlex.world.instruction import Description
 
@@ -155,7 +155,7 @@ def _ancestors(word: str) -> Mapping[Any, int]:
     """Hypernym ancestors of the word's senses with their least distance (the senses at 0)."""
     out: dict[Any, int] = {}
     for s in _wn_synsets(word):
-        for a, dist in s.hypernym_distances():
+        for a, dist in hypernym_paths(s).items():
             if dist < out.get(a, 99):
                 out[a] = dist
     return out

@@ -71,7 +71,7 @@ def neighbourhood(env: Environment, goal: Iterable[Literal]) -> frozenset[str]:
         if a.pred in ("On", "In") and len(a.args) == 2:
             supports.setdefault(a.args[0], set()).add(a.args[1])
     start = {x for lit in goal for x in lit.atom.args if x in present}
-    start |= {a.args[1] for a in env.atoms if a.pred == "Grasping"}
+    start |= env.held
     flows = {lit.atom.args[1] for lit in goal if lit.atom.pred == "state"} & FLOW_STATES
     if flows:
         start |= sources(env, flows)

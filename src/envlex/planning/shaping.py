@@ -220,18 +220,13 @@ def release_unasked(
     acts = tuple(actions)
     goal = frozenset(goal)
     asked = {lit.atom.args[1] for lit in goal if lit.positive and lit.atom.pred == "Grasping"}
-    before = _held(env)
-    for obj in sorted(_held(sim.run(env, acts).env) - before - asked):
+    for obj in sorted(sim.run(env, acts).env.held - env.held - asked):
         last = max((i for i, a in enumerate(acts) if obj in a.objects), default=len(acts) - 1)
         new = (*acts[: last + 1], Action("release", (obj,)), *acts[last + 1 :])
         res = sim.run(env, new)
         if not res.inapplicable and res.env.holds(goal):
             acts = new
     return acts
-
-
-def _held(env: Environment) -> set[str]:
-    return {a.args[1] for a in env.atoms if a.pred == "Grasping" and a.args[0] == ROBOT}
 
 
 def check_steps(names: Sequence[str]) -> tuple[str, ...]:

@@ -32,6 +32,7 @@ import itertools
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 from envlex.language.grounding import GroundingContext
@@ -144,6 +145,13 @@ class _AtomIndex:
         return len(at), values
 
 
+@lru_cache(maxsize=64)
+def _atom_index(env: Environment) -> _AtomIndex:
+    # one per environment: the entries of a clause (and the clauses of a text that leave the
+    # world as it was) ask about the same atoms
+    return _AtomIndex(env)
+
+
 def _informative(var: str, obj: str, lits: Sequence[Literal], atoms: _AtomIndex) -> bool:
     """Whether some literal of ``var`` could change ``env`` with ``var`` := ``obj``.
 
@@ -176,7 +184,7 @@ def variable_domains(
     """
     by_var = _variable_literals(entry)
     objs = [n for n in env.names if n != ROBOT]
-    atoms = _AtomIndex(env)
+    atoms = _atom_index(env)
     anchor = entry.anchor
     out = {}
     for v, lits in by_var.items():

@@ -185,6 +185,11 @@ class Environment:
         return {k: frozenset(v) for k, v in out.items()}
 
     @cached_property
+    def held(self) -> frozenset[str]:
+        """What the robot holds: the objects of the ``(Grasping Robot X)`` atoms."""
+        return frozenset(a.args[1] for a in self.atoms if a.pred == "Grasping" and len(a.args) == 2)
+
+    @cached_property
     def _hash(self) -> int:
         return hash((self.names, self.atoms))
 
