@@ -366,3 +366,37 @@ def test_an_unanchored_forms_features_depend_only_on_its_postcondition() -> None
                 cc = ClauseContext(clause, env, HeadGrounder(), verb="put")
                 vectors.add((source, tuple(features(lf, cc, stats(), prev, source).tolist())))
         assert len(vectors) == 2  # one per source, whatever the numbering
+
+
+def test_overlap_index_answers_as_a_loop_over_the_postconditions() -> None:
+    """``rows`` and ``expected_jaccard`` against a plain loop over random key sets, verbs and
+    categories (keys no set holds included: their Jaccard is 0)."""
+    import random
+
+    import pytest
+
+    from envlex.model.overlap import OverlapIndex
+
+    rng = random.Random(7)
+    keys = [f"k{i}" for i in range(12)]
+    cats = [f"C{i}" for i in range(6)]
+    n = 60
+    sets = [frozenset(rng.sample(keys, rng.randint(1, 4))) for _ in range(n)]
+    verbs = [rng.choice(["put", "take", "fill"]) for _ in range(n)]
+    categories = [frozenset(rng.sample(cats[:5], rng.randint(0, 2))) for _ in range(n)]
+    index = OverlapIndex(sets, verbs, categories)
+    for _ in range(200):
+        verb = rng.choice([None, "put", "take", "wash"])
+        want = rng.choice([None, frozenset(rng.sample(cats, rng.randint(0, 3)))])
+        rows = index.rows(verb, want)
+        loop = [
+            i
+            for i in range(n)
+            if (verb is None or verbs[i] == verb) and (want is None or categories[i] & want)
+        ]
+        assert rows.tolist() == loop
+        form = frozenset(rng.sample(keys + ["absent"], rng.randint(1, 3)))
+        jac = [len(form & sets[i]) / len(form | sets[i]) for i in loop]
+        assert index.expected_jaccard(form, rows) == pytest.approx(
+            sum(jac) / len(jac) if jac else 0.0, abs=1e-12
+        )

@@ -274,3 +274,51 @@ def test_atom_index_answers_as_a_scan_of_every_atom() -> None:
                 assert index.matches(lit, var, obj) == scan(lit, var, obj, env), (lit, var, obj)
                 checked += 1
     assert checked > 300
+
+
+def test_valid_mappings_are_those_of_grounding_each_whole_mapping() -> None:
+    """Judging each body literal once per assignment of its own variables gives the mappings,
+    in the order and with the postconditions, of grounding every whole mapping and checking
+    it: injective, no no-op, physically plausible, each postcondition once."""
+    import itertools
+    import random
+
+    from envlex.semantics.plausibility import is_noop
+    from envlex.world.environment import Literal
+
+    def by_whole_mapping(entry, domains, env, states):
+        out, seen = [], set()
+        for objs in itertools.product(*(domains[v] for v in entry.variables)):
+            if len(set(objs)) != len(objs):
+                continue
+            mapping = dict(zip(entry.variables, objs, strict=True))
+            post = entry.ground(mapping)
+            if post in seen or is_noop(post, env) or not physically_plausible(post, env, states):
+                continue
+            seen.add(post)
+            out.append((tuple(sorted(mapping.items())), post))
+        return out
+
+    rng = random.Random(11)
+    env = KITCHEN
+    terms = ["?v0", "?v1", "?v2", "Robot", "Table_1", "Fridge_1"]
+    pool = [
+        Literal(atom(p, x, y), positive)
+        for p in ("On", "In", "Near", "Grasping")
+        for x, y in itertools.product(terms, repeat=2)
+        if x != y
+        for positive in (True, False)
+    ] + [Literal(atom("state", v, s), pos) for v in terms[:3] for s in ("IsOpen", "IsOn")
+         for pos in (True, False)]
+    states = {"Fridge": frozenset({"IsOpen"}), "Tv": frozenset({"IsOn"})}
+    names = [o for o in env.names if o != "Robot"]
+    nonempty = 0
+    for _ in range(300):
+        body = frozenset(rng.sample(pool, rng.randint(1, 4)))
+        entry = LexicalEntry("v", body, ())
+        domains = {v: rng.sample(names, rng.randint(1, len(names))) for v in entry.variables}
+        for st in (None, states):
+            got = inst_mod._valid_mappings(entry, domains, env, st)
+            assert got == by_whole_mapping(entry, domains, env, st), body
+            nonempty += bool(got)
+    assert nonempty > 30

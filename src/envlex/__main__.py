@@ -1,5 +1,5 @@
 import sys
 
-from envlex.cli import main
+from envlex.cli import entry
 
-sys.exit(main())
+sys.exit(entry())

@@ -77,11 +77,37 @@ def _terminate(signum: int, frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
+#: First-generation threshold of the cyclic garbage collector in a command's process. With
+#: Python's 700, choosing postconditions (hundreds of thousands of small objects per
+#: instruction, few of them cyclic) spent 10-15 % of its CPU in collections.
+GC_THRESHOLD = 20_000
+
+
+def entry() -> int:
+    """The ``envlex`` process (console script, ``python -m envlex``): :func:`main` with the
+    collector tuned for a process that ends when the command does."""
+    import gc
+
+    gc.set_threshold(GC_THRESHOLD, *gc.get_threshold()[1:])
+    try:
+        return main()
+    finally:
+        # What the command made lives until the process ends: moved out of the collector's
+        # reach, the interpreter's collections at exit skip it (0.4 s of `envlex run`).
+        gc.freeze()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv`` (the process's arguments by default), run the subcommand, return its
+    exit status."""
     import signal
 
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
+    return _main(argv)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)
@@ -101,4 +127,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

@@ -427,6 +427,16 @@ def features(
     return out
 
 
+def reanchored(
+    vec: np.ndarray, lf: LogicalForm, cc: ClauseContext, stats: FeatureStats
+) -> np.ndarray:
+    """``vec``, φ of a form with ``lf``'s body and mapping from another entry, made ``lf``'s:
+    of the features, only ``anchor_similarity`` depends on the entry beyond those two."""
+    out = vec.copy()
+    out[INDEX["anchor_similarity"]] = _anchor_similarity(lf, stats, cc)
+    return out
+
+
 def describe(vec: np.ndarray, weights: np.ndarray | None = None) -> dict[str, float]:
     """Feature values (or their contributions φ_k θ_k when ``weights`` is given) by name."""
     vals = vec * weights if weights is not None else vec

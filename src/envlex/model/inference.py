@@ -28,7 +28,7 @@ import numpy as np
 from envlex.errors import InputError
 from envlex.language.grounding import GroundingContext
 from envlex.language.lexical import verb_key
-from envlex.model.features import ClauseContext, describe, env_mask, features
+from envlex.model.features import ClauseContext, describe, env_mask, features, reanchored
 from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_left
@@ -243,11 +243,19 @@ def candidates(
     # the CRF never saw. The search (below) and the ranking use all of θ.
     gen_weights = weights * env_mask()
 
+    base: dict[tuple[str, Postcondition, tuple[tuple[str, str], ...]], np.ndarray] = {}
+
     def scorer(source: str) -> Callable[[LogicalForm], float]:
         def score(lf: LogicalForm) -> float:
             # gen_weights are 0 at the environment features: they need not be computed for
-            # the many mappings scored here, only for the forms kept (``feats``, below)
-            vec = features(lf, cc, stats, prev_form, source, with_env=False)
+            # the many mappings scored here, only for the forms kept (``feats``, below).
+            # Entries sharing a body share a mapping's features but the anchor's.
+            key = (source, lf.entry.body, lf.mapping)
+            vec = base.get(key)
+            if vec is None:
+                vec = base[key] = features(lf, cc, stats, prev_form, source, with_env=False)
+            else:
+                vec = reanchored(vec, lf, cc, stats)
             return float(vec @ gen_weights)
 
         return score

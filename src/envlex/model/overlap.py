@@ -49,6 +49,12 @@ class OverlapIndex:
             for c in cats:
                 by_cat.setdefault(c, []).append(i)
         self._by_cat = {c: np.array(ix, dtype=np.int64) for c, ix in by_cat.items()}
+        # category x postcondition: the postconditions that mention one of a set of categories
+        # in one `any`, instead of a sort of the concatenated lists per set
+        self._cat_column = {c: i for i, c in enumerate(sorted(by_cat))}
+        self._mentions = np.zeros((len(by_cat), self.n), dtype=bool)
+        for c, ix in by_cat.items():
+            self._mentions[self._cat_column[c], ix] = True
         self._all = np.arange(self.n, dtype=np.int64)
         self._rows: dict[tuple[str | None, frozenset[str] | None], np.ndarray] = {}
 
@@ -62,9 +68,9 @@ class OverlapIndex:
             return found
         rows = self._all if verb is None else self._by_verb.get(verb, self._all[:0])
         if categories is not None:
-            parts = [self._by_cat[c] for c in sorted(categories) if c in self._by_cat]
-            hit = np.unique(np.concatenate(parts)) if parts else self._all[:0]
-            rows = np.intersect1d(rows, hit, assume_unique=True)
+            cols = [self._cat_column[c] for c in sorted(categories) if c in self._cat_column]
+            hit = np.flatnonzero(self._mentions[cols].any(axis=0)) if cols else self._all[:0]
+            rows = np.intersect1d(rows, hit.astype(np.int64, copy=False), assume_unique=True)
         self._rows[key] = rows
         return rows
 
@@ -72,6 +78,8 @@ class OverlapIndex:
         """Mean Jaccard index of ``keys`` with the key sets at ``rows`` (0 without rows)."""
         if not len(rows):
             return 0.0
+        if keys and not any(k in self._inv for k in keys):
+            return 0.0  # no intersection: every Jaccard is 0 (the sum below would be 0.0 too)
         inter = np.zeros(self.n)
         for k in keys:
             ix = self._inv.get(k)

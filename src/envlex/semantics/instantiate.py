@@ -37,11 +37,16 @@ from typing import Any
 
 from envlex.language.grounding import GroundingContext
 from envlex.protocols import Grounder
-from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition
+from envlex.semantics.logical_form import (
+    LexicalEntry,
+    LogicalForm,
+    Postcondition,
+    shared_literal,
+)
 from envlex.semantics.plausibility import (
     StateTable,
     can_have_state,
-    is_noop,
+    literal_plausible,
     physically_plausible,
     placeable_in,
     reachable,
@@ -322,27 +327,69 @@ def _valid_forms(
     return out
 
 
+#: How a body literal is grounded from a mapping's objects (predicate, arguments, sign, the
+#: object position of each argument or -1, the positions it uses) and its judgements so far.
+_LiteralPlan = tuple[
+    str,
+    tuple[str, ...],
+    bool,
+    tuple[int, ...],
+    tuple[int, ...],
+    dict[tuple[str, ...], tuple[Literal, bool, bool]],
+]
+
+
 def _valid_mappings(
     entry: LexicalEntry,
     domains: Mapping[str, Sequence[str]],
     env: Environment,
     states: StateTable | None,
 ) -> list[Mapped]:
+    """The injective mappings within ``domains`` whose postcondition is plausible and no
+    no-op, once per postcondition, in the order of ``itertools.product``.
+
+    A body literal depends only on its own variables: it is grounded, judged plausible and
+    tested against ``env`` once per assignment of those, not once per whole mapping (the
+    whole postcondition is what :meth:`LexicalEntry.ground` gives)."""
     variables = entry.variables
+    position = {v: i for i, v in enumerate(variables)}
+    atoms = env.atoms
+    memo: dict[Literal, bool] = {}
+    # per body literal: how to ground it from a mapping's objects, and what was found so far
+    plans: list[_LiteralPlan] = []
+    for lit in entry.body:
+        a = lit.atom
+        mapped = 1 if a.pred == "state" else len(a.args)  # a state name is not an object
+        slots = tuple(position.get(x, -1) if i < mapped else -1 for i, x in enumerate(a.args))
+        used = tuple(i for i in slots if i >= 0)
+        plans.append((a.pred, a.args, lit.positive, slots, used, {}))
     out: list[Mapped] = []
     seen: set[Postcondition] = set()
-    memo: dict[Literal, bool] = {}
     for objs in itertools.product(*(domains[v] for v in variables)):
         if len(set(objs)) != len(objs):
             continue
-        mapping = dict(zip(variables, objs, strict=True))
-        post = entry.ground(mapping)
-        if post in seen or is_noop(post, env):
+        lits = []
+        plausible, noop = True, True
+        for pred, args, positive, slots, used, judged in plans:
+            key = tuple([objs[i] for i in used])
+            found = judged.get(key)
+            if found is None:
+                ground = tuple([objs[i] if i >= 0 else x for i, x in zip(slots, args, strict=True)])
+                glit = shared_literal(pred, ground, positive)
+                ok = memo[glit] = literal_plausible(glit, env, states)
+                found = judged[key] = (glit, ok, glit.holds(atoms))
+            if not found[1]:  # an implausible literal: physically_plausible would say no
+                plausible = False
+                break
+            noop = noop and found[2]
+            lits.append(found[0])
+        if not plausible or noop:
             continue
-        if not physically_plausible(post, env, states, memo):
+        post = frozenset(lits)
+        if post in seen or not physically_plausible(post, env, states, memo):
             continue
         seen.add(post)
-        out.append((tuple(sorted(mapping.items())), post))
+        out.append((tuple(sorted(zip(variables, objs, strict=True))), post))
     return out
 
 
