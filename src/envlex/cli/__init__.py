@@ -77,9 +77,9 @@ def _terminate(signum: int, frame: object) -> None:
     raise SystemExit(128 + signum)
 
 
-#: First-generation threshold of the cyclic garbage collector in a command's process. With
-#: Python's 700, choosing postconditions (hundreds of thousands of small objects per
-#: instruction, few of them cyclic) spent 10-15 % of its CPU in collections.
+#: First-generation threshold of the cyclic garbage collector in a command's process: choosing
+#: postconditions allocates hundreds of thousands of small objects per instruction, few of
+#: them cyclic, and Python's 700 collected them over and over.
 GC_THRESHOLD = 20_000
 
 
@@ -93,7 +93,7 @@ def entry() -> int:
         return main()
     finally:
         # What the command made lives until the process ends: moved out of the collector's
-        # reach, the interpreter's collections at exit skip it (0.4 s of `envlex run`).
+        # reach, the interpreter's collections at exit skip it.
         gc.freeze()
 
 
