@@ -19,7 +19,7 @@ from envlex.language.grounding import (
     grounding_items,
     item_table,
 )
-from envlex.language.lexical import hypernym_paths, wordnet, wup_similarity
+from envlex.language.lexical import hypernym_paths, import_nltk, wordnet, wup_similarity
 from envlex.language.name_match import name_words, wordnet_similarity
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.instruction import Description
@@ -102,17 +102,27 @@ def test_wup_similarity_is_nltks_wu_palmer() -> None:
     # must give nltk's score to the last bit, since ρ and the verb neighbours depend on it
     nouns = "cup mug kettle pot stove fridge sink faucet couch sofa pillow tv book bag chips"
     verbs = "take grab put place fill pour boil heat microwave nuke turn switch open wash throw"
+    # (envlex's reader and nltk's on the same files: the synsets are matched by name)
+    import warnings
+
+    import_nltk()
+    from nltk.corpus.reader.wordnet import WordNetCorpusReader
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        theirs = WordNetCorpusReader(str(wordnet().root), None)
     senses = [s for w in nouns.split() for s in wordnet().synsets(w, "n")]
     senses += [s for w in verbs.split() for s in wordnet().synsets(w, "v")[:4]]
+    nltk_of = {s: theirs.synset(s.name()) for s in senses}
     pairs = [(x, y) for x in senses for y in senses]
     assert len(pairs) > 10000
     ours = [wup_similarity(x, y) for x, y in pairs]
-    assert ours == [x.wup_similarity(y) or 0.0 for x, y in pairs]
+    assert ours == [nltk_of[x].wup_similarity(nltk_of[y]) or 0.0 for x, y in pairs]
     for s in senses:  # the kept tables are nltk's least hypernym distances
         least: dict = {}
-        for a, d in s.hypernym_distances():
-            least[a] = min(d, least.get(a, d))
-        assert hypernym_paths(s) == least
+        for a, d in nltk_of[s].hypernym_distances():
+            least[a.name()] = min(d, least.get(a.name(), d))
+        assert {a.name(): d for a, d in hypernym_paths(s).items()} == least
 
 
 def test_pronoun_prefers_recently_used_objects() -> None:

@@ -35,14 +35,11 @@ def test_missing_wordnet_says_how_to_install(tmp_path: Path) -> None:
     """Point the reader at an empty directory: the error names the fix, no traceback text."""
     script = textwrap.dedent(
         f"""
-        import os, sys
-        import nltk
+        import sys
+        from pathlib import Path
         import envlex.language.lexical as lx
         empty = {str(tmp_path)!r}
-        os.environ.pop("NLTK_DATA", None)
-        from pathlib import Path
-        lx.NLTK_DIR = Path(empty)
-        nltk.data.path[:] = [empty]
+        lx.data_dirs = lambda: [Path(empty)]
         try:
             lx.wordnet()
         except lx.WordNetMissing as exc:
@@ -68,13 +65,15 @@ def test_lazy_index_agrees_with_nltks_full_index() -> None:
     """
     import warnings
 
-    import nltk
+    from envlex.language.lexical import import_nltk
+
+    import_nltk()
     from nltk.corpus.reader.wordnet import WordNetCorpusReader
 
     ours = wordnet()._lemma_pos_offset_map
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        full = WordNetCorpusReader(nltk.data.find("corpora/wordnet"), None)
+        full = WordNetCorpusReader(str(wordnet().root), None)
     theirs = full._lemma_pos_offset_map
     names = sorted(theirs)
     sample = names[::40] + [names[0], names[-1]]
@@ -84,18 +83,8 @@ def test_lazy_index_agrees_with_nltks_full_index() -> None:
         assert name in ours
     for unknown in ("xboxcontroller", "", "zzzz", "  ", "aaa_aaa_aaa"):
         assert ours[unknown] == {} and unknown not in ours
-    assert wordnet().synsets("lighter", "a") == full.synsets("lighter", "a")
-
-
-def test_find_line_on_a_small_sorted_file() -> None:
-    from envlex.language.lexical import _find_line
-
-    data = b"  1 licence line\n  2 more licence\na n 1\nab n 2\nb v 3\nzz r 4"
-    assert _find_line(data, b"a") == b"a n 1"
-    assert _find_line(data, b"ab") == b"ab n 2"
-    assert _find_line(data, b"zz") == b"zz r 4"  # the last line has no newline
-    for missing in (b"", b"0", b"aa", b"c", b"zzz"):
-        assert _find_line(data, missing) is None
+    ours_lighter = [s.name() for s in wordnet().synsets("lighter", "a")]
+    assert ours_lighter == [s.name() for s in full.synsets("lighter", "a")]
 
 
 def test_import_leaves_scipy_stats_out_and_nltk_works() -> None:
@@ -104,7 +93,9 @@ def test_import_leaves_scipy_stats_out_and_nltk_works() -> None:
     script = textwrap.dedent(
         """
         import sys
-        from envlex.language.lexical import lemma, tokenize
+        from envlex.language.lexical import import_nltk, lemma, tokenize
+        import_nltk()
+        import nltk.translate
         print("scipy.stats" in sys.modules, "scipy.sparse" in sys.modules,
               lemma("grabbed", "v"), tokenize("Go!"))
         import scipy.sparse

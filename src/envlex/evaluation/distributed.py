@@ -7,9 +7,10 @@ every task unpickles its own copy, just as every forked worker of ``--jobs`` sta
 parent's state, so the results (merged by text position) are those of ``--jobs 1``.
 
 A worker needs the envlex package (the same version, with its dependencies and the planner
-packages), WordNet where nltk finds it (``NLTK_DATA``), and a working directory where the
-relative cache directories resolve (the plan cache, ``[planner] cache_dir``: its own, or a
-shared one on a common file system, which is safe to share). The corpus is not needed on the
+packages), WordNet where envlex finds it (``NLTK_DATA`` or ``build/nltk_data``), and a
+working directory where the relative cache directories resolve (the plan cache,
+``[planner] cache_dir``: its own, or a shared one on a common file system, which is safe to
+share). The corpus is not needed on the
 workers: the texts travel with the tasks. See docs/evaluation.md.
 """
 

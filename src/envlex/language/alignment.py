@@ -15,7 +15,7 @@ from functools import cached_property
 from typing import Any
 
 from envlex.errors import InputError
-from envlex.language.lexical import lemma, words
+from envlex.language.lexical import import_nltk, lemma, words
 from envlex.world.environment import ROBOT, category_of
 from envlex.world.instruction import Description
 from envlex.world.veil import Example
@@ -131,6 +131,7 @@ def train_alignment(
     The result is rounded to 10 decimals so that the float summation order inside nltk
     (which iterates over sets) cannot change it between runs.
     """
+    import_nltk()  # without the scipy modules nltk's package import loads for nothing here
     from nltk.translate import AlignedSent, IBMModel1, IBMModel2
 
     if model not in MODELS:

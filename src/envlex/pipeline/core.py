@@ -172,6 +172,8 @@ class Pipeline:
     time_limit: float | None = None
     #: The system :meth:`run` uses by default (``[run] system``: ``envlex`` or ``full``).
     run_system: str = "envlex"
+    #: The model file's checked document (read by :meth:`from_config`), not yet built.
+    _document: dict[str, Any] | None = field(default=None, repr=False)
     _obtained: Obtained | None = field(default=None, repr=False)
     _system: System | None = field(default=None, repr=False)
     _lookup: Lookup | None = field(default=None, repr=False)
@@ -197,8 +199,8 @@ class Pipeline:
         that gets one line per planner call.
         """
         cfg = dict(load_config() if config is None else config)
-        if isinstance(model, str | Path):
-            read_document(model)
+        # checked now, and kept: the model is built from it when first needed
+        document = read_document(model) if isinstance(model, str | Path) else None
         plan = planner if planner is not None and not isinstance(planner, str) else None
         if plan is None:
             plan = make_planner(planner if isinstance(planner, str) else None, cfg)
@@ -216,6 +218,7 @@ class Pipeline:
             progress,
             run_time_limit(cfg),
             run_system(cfg),
+            _document=document,
         )
         return pipe.with_model(model) if isinstance(model, StoredModel) else pipe
 
@@ -245,7 +248,9 @@ class Pipeline:
                 progress=self.progress,
                 simulator=self.simulator,
                 note=self.note,
+                document=self._document,
             )
+            self._document = None  # built: not kept beside the model
         return self._obtained
 
     def system(self, variant: str | None = None) -> ModelSystem:

@@ -20,7 +20,7 @@ from envlex.config import cache_dir
 from envlex.errors import InputError
 from envlex.language.grounding import Grounder
 from envlex.model.inference import Components
-from envlex.model.store import StoredModel, load_model
+from envlex.model.store import StoredModel, load_model, model_from_document
 from envlex.model.train import load_or_train, model_path
 from envlex.protocols import Simulator
 from envlex.world.demo_set import DEMO_DIR, DemoCorpus, demo_corpus
@@ -127,11 +127,17 @@ def obtain_model(
     progress: bool = False,
     simulator: Simulator | None = None,
     note: Note | None = None,
+    document: Mapping[str, Any] | None = None,
 ) -> Obtained:
-    """The model of ``model_path``, else one trained on what is found (cached)."""
+    """The model of ``model_path`` (built from ``document`` when that file was read and
+    checked already), else one trained on what is found (cached)."""
     start = time.perf_counter()
     if model_path:
-        stored = load_model(model_path)
+        stored = (
+            load_model(model_path)
+            if document is None
+            else model_from_document(document, model_path)
+        )
         return Obtained(stored, f"model file {model_path}", time.perf_counter() - start)
     corpus, trained_on = training_data(corpus_dir, demo=False, note=note)
     if note:

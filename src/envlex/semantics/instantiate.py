@@ -41,6 +41,7 @@ from envlex.semantics.logical_form import (
     LexicalEntry,
     LogicalForm,
     Postcondition,
+    object_positions,
     shared_literal,
 )
 from envlex.semantics.plausibility import (
@@ -359,8 +360,9 @@ def _valid_mappings(
     plans: list[_LiteralPlan] = []
     for lit in entry.body:
         a = lit.atom
-        mapped = 1 if a.pred == "state" else len(a.args)  # a state name is not an object
-        slots = tuple(position.get(x, -1) if i < mapped else -1 for i, x in enumerate(a.args))
+        # as logical_form.substitute grounds it: variables at object positions, the rest kept
+        objects = object_positions(a)
+        slots = tuple(position.get(x, -1) if i in objects else -1 for i, x in enumerate(a.args))
         used = tuple(i for i in slots if i >= 0)
         plans.append((a.pred, a.args, lit.positive, slots, used, {}))
     out: list[Mapped] = []

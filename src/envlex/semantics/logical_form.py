@@ -32,8 +32,10 @@ def is_var(arg: str) -> bool:
     return arg.startswith("?")
 
 
-def _object_positions(a: Atom) -> range:
-    # The second argument of a state atom is a state name, never generalized.
+def object_positions(a: Atom) -> range:
+    """The argument positions of ``a`` that hold objects (or variables for them): all of
+    them, but for a state atom only the first (its second is a state name, never
+    generalized)."""
     return range(1) if a.pred == "state" else range(len(a.args))
 
 
@@ -63,7 +65,7 @@ def objects_of(lits: Iterable[Literal]) -> tuple[str, ...]:
     seen = {
         lit.atom.args[i]
         for lit in lits
-        for i in _object_positions(lit.atom)
+        for i in object_positions(lit.atom)
         if lit.atom.args[i] not in CONSTANTS
     }
     return tuple(sorted(seen))
@@ -78,7 +80,7 @@ def _signature(obj: str, lits: Iterable[Literal], colour: Mapping[str, object]) 
     # independent of object names, so isomorphic conjunctions give equal signatures.
     sig = []
     for lit in lits:
-        pos = _object_positions(lit.atom)
+        pos = object_positions(lit.atom)
         if not any(lit.atom.args[i] == obj for i in pos):
             continue
         args = tuple(
@@ -123,7 +125,7 @@ def _templates(lits: frozenset[Literal]) -> list[tuple[str, str, tuple[str, ...]
             "" if lit.positive else "!",
             lit.atom.pred,
             lit.atom.args,
-            frozenset(_object_positions(lit.atom)),
+            frozenset(object_positions(lit.atom)),
         )
         for lit in lits
     ]

@@ -24,6 +24,9 @@ def _time(fn: Callable[[], object], n: int) -> float:
 
 def measure(n: int = 5000) -> dict[str, float]:
     """Microseconds per operation."""
+    from envlex.language.lexical import import_nltk
+
+    import_nltk()
     from nltk.ccg import combinator as cb
     from nltk.ccg.api import Direction, FunctionalCategory, PrimitiveCategory
     from nltk.sem.logic import ApplicationExpression, Expression
