@@ -76,6 +76,8 @@ def test_senses_and_morphy_are_nltks(nltk_wordnet: Any) -> None:
             assert ours.morphy(word, pos) == nltk_wordnet.morphy(word, pos), (word, pos)
             got, want = ours.synsets(word, pos), nltk_wordnet.synsets(word, pos)
             assert [s.name() for s in got] == [s.name() for s in want], (word, pos)
+            if pos is not None:
+                assert ours.has_senses(word, pos) == bool(want), (word, pos)
     assert ours.synsets("Dogs", "n")[0].name() == "dog.n.01"
     assert ours.morphy("xboxcontroller") is None
 

@@ -174,7 +174,7 @@ def _pos(word: str) -> frozenset[str]:
     if not re.fullmatch(r"[a-z][a-z'-]*", word):
         return frozenset()
     wn = wordnet()
-    return frozenset(p for p in "nvar" if wn.synsets(word, p))
+    return frozenset(p for p in "nvar" if wn.has_senses(word, p))
 
 
 def _closed(word: str) -> bool:

@@ -88,6 +88,14 @@ class WordNet:
             for offset in index[form].get(p, [])
         ]
 
+    def has_senses(self, lemma: str, pos: str) -> bool:
+        """Whether :meth:`synsets` would find a sense of ``lemma`` for ``pos``, without
+        reading a synset (a form in the index has at least one). Satellites (``s``) share
+        the index of ``a`` and are told apart only by their synsets, so they are read."""
+        if pos == "s":
+            return bool(self.synsets(lemma, pos))
+        return bool(self._morphy(lemma.lower(), pos))
+
     def morphy(self, form: str, pos: str | None = None) -> str | None:
         """The first base form of ``form`` WordNet knows, for ``pos`` or the first part of
         speech that has one; None if there is none."""
