@@ -89,12 +89,10 @@ class WordNet:
         ]
 
     def has_senses(self, lemma: str, pos: str) -> bool:
-        """Whether :meth:`synsets` would find a sense of ``lemma`` for ``pos``, without
-        reading a synset (a form in the index has at least one). Satellites (``s``) share
-        the index of ``a`` and are told apart only by their synsets, so they are read."""
-        if pos == "s":
-            return bool(self.synsets(lemma, pos))
-        return bool(self._morphy(lemma.lower(), pos))
+        """Whether :meth:`synsets` would find a sense of ``lemma`` for ``pos``, from the
+        index alone (no synset is read)."""
+        index = self._lemma_pos_offset_map
+        return any(index[form].get(pos) for form in self._morphy(lemma.lower(), pos))
 
     def morphy(self, form: str, pos: str | None = None) -> str | None:
         """The first base form of ``form`` WordNet knows, for ``pos`` or the first part of
