@@ -5,7 +5,11 @@ lexicon or the search (and which training clause the entry came from), how many 
 forms were explored, the planner calls and the plan, then IED and END against the
 demonstration. ``--all`` runs every test text in order (the lexicon grows across texts) and
 prints the averages, plus how well new verbs were mapped. ``--dev`` trains on training texts
-only and scores a held-out dev part of them.
+only and scores a held-out dev part of them (``--folds K``: every fit text, each of K parts
+scored by a model trained on the others). ``--compare BASE OTHER`` reads two saved ``--dev
+--json`` outputs and prints the mean per-text difference of IED and END with its standard
+error: the development split's texts differ a lot from each other, so a difference of means
+alone says little.
 """
 
 from __future__ import annotations
@@ -16,10 +20,11 @@ import sys
 from typing import Any
 
 from envlex.config import load_config
-from envlex.errors import InputError
+from envlex.errors import InputError, read_json_file
 from envlex.model.envlex_parts import ABLATIONS
 from envlex.model.systems import VARIANTS
 from envlex.pipeline.predict import (
+    compare_dev,
     corpus_pipeline,
     format_example,
     predict_all,
@@ -46,6 +51,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="train on training texts only and score a held-out dev part of them "
         "(with per-clause diagnostics); reads no test text",
+    )
+    which.add_argument(
+        "--compare",
+        nargs=2,
+        metavar=("BASE", "OTHER"),
+        help="compare two saved `predict --dev --json` outputs text by text: the mean "
+        "difference OTHER - BASE of IED and END over the texts both scored, with its "
+        "standard error, and how many texts rose and fell",
+    )
+    p.add_argument(
+        "--folds",
+        type=int,
+        default=1,
+        metavar="K",
+        help="with --dev: deal the fit texts into K dev parts, each scored by a model trained "
+        "on the others, so that every fit text is scored (default 1: the single dev split)",
     )
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--planner", metavar="NAME", help="planner name (default: [planner] name)")
@@ -81,7 +102,30 @@ def _print_summary(doc: dict[str, Any], as_json: bool) -> None:
             print(f"{k}: {v}")
 
 
+def _read_run(path: str) -> dict[str, Any]:
+    doc = read_json_file(
+        path,
+        missing=f"no such file: {path}",
+        invalid=lambda e: f"not JSON ({e.msg})",
+    )
+    if not isinstance(doc, dict):
+        raise InputError(f"{path} is not the output of envlex predict --dev --json")
+    return doc
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.folds < 1:
+        raise InputError(f"--folds must be at least 1, not {args.folds}")
+    if args.folds > 1 and not args.dev:
+        raise InputError("--folds goes with --dev")
+    if args.compare:
+        result = compare_dev(*(_read_run(f) for f in args.compare))
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            for k, v in result["difference"].items():
+                print(f"{k}: {v}")
+        return 0
     config = load_config(getattr(args, "config", None))
     corpus = load_corpus(args.corpus)
     if args.limit is not None and args.limit < 1:
@@ -95,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
             planner=args.planner,
             cache=not args.no_cache,
             limit=args.limit,
+            folds=args.folds,
             progress=not args.quiet,
             on_text=lines,
         )

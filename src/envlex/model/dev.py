@@ -6,6 +6,11 @@ part and a *dev* part. Lexicon, statistics and grounder come from the smaller fi
 weights from the usual tuning texts, and the model is scored on the dev texts. No test text is
 read. The dev model is cached like the real one (under its own key).
 
+With ``folds`` K > 1 (:func:`dev_folds`) the fit part is dealt into K dev parts instead, each
+scored by a model trained on the other K − 1 (same tuning texts): every fit text is scored
+once, about 6.7 times as many texts as the single split's, so two configurations compare with
+a standard error about 2.6 times smaller.
+
 Besides IED/END the report gives per-clause diagnostics: whether the demonstrated
 postcondition is among the candidates (generated in the demonstrated environment before the
 clause), the rank of the closest candidate under the trained weights, planner failures, and the
@@ -41,20 +46,43 @@ def dev_split(
     return fit2, dev, tune
 
 
+def dev_folds(
+    train_ids: Sequence[int], seed: int, folds: int = 1
+) -> list[tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]]]:
+    """``(fit, dev, tune)`` ids per fold. One fold is :func:`dev_split`; with more, the fit
+    part of ``tuning_split(train_ids, seed)`` is shuffled (seed + 1) and dealt into ``folds``
+    dev parts, each fold fitting on the rest; the tuning texts are the same in every fold."""
+    import random
+
+    from envlex.world.veil import tuning_split
+
+    if folds < 1:
+        raise ValueError(f"folds must be at least 1, not {folds}")
+    if folds == 1:
+        return [dev_split(train_ids, seed)]
+    fit, tune = tuning_split(train_ids, seed)
+    order = list(fit)
+    random.Random(seed + 1).shuffle(order)
+    parts = [frozenset(order[j::folds]) for j in range(folds)]
+    return [(tuple(i for i in fit if i not in p), tuple(sorted(p)), tune) for p in parts]
+
+
 def load_or_train_dev(
     corpus: TextCorpus,
     config: dict[str, Any],
     comp_factory: ComponentsFactory,
     cache_dir: str | None,
     progress: bool,
+    split: tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...]] | None = None,
 ) -> tuple[Model, Grounder, tuple[int, ...]]:
-    """The dev model (trained on the reduced fit part), its grounder and the dev ids."""
+    """The dev model (trained on the reduced fit part), its grounder and the dev ids;
+    ``split``: one of :func:`dev_folds`'s ``(fit, dev, tune)`` (default :func:`dev_split`)."""
     from envlex.model.train import corpus_split, model_key, train_cached
 
     seed = int(config.get("seed", 13))
-    fit, dev, tune = dev_split(corpus.train_ids, seed)
-    split = corpus_split(fit, tune, getattr(corpus, "test_ids", ()))
-    key = model_key(config, seed, grounder_name=f"dev{DEV_FRACTION}", split=split)
+    fit, dev, tune = split or dev_split(corpus.train_ids, seed)
+    parts = corpus_split(fit, tune, getattr(corpus, "test_ids", ()))
+    key = model_key(config, seed, grounder_name=f"dev{DEV_FRACTION}", split=parts)
     path = Path(cache_dir) / f"dev-{key}.json" if cache_dir else None
     model, grounder = train_cached(corpus, fit, tune, config, comp_factory, path, progress)
     return model, grounder, dev
@@ -64,9 +92,14 @@ def clause_diagnostics(
     ex: Example, pred: TextPrediction, system: ModelSystem
 ) -> list[dict[str, Any]]:
     """Per aligned clause: candidate recall/rank (in the demonstrated environment), the chosen
-    form's Jaccard with the demonstration, planner failure, predicted vs demonstrated actions."""
+    form's Jaccard with the demonstration, planner failure, predicted vs demonstrated actions,
+    and the chosen and the demonstrated postconditions themselves."""
     from envlex.model.inference import candidates, recent_objects
-    from envlex.semantics.logical_form import changed_postcondition, parse_postcondition
+    from envlex.semantics.logical_form import (
+        changed_postcondition,
+        format_postcondition,
+        parse_postcondition,
+    )
     from envlex.world.outcome import jaccard
 
     rows = []
@@ -111,10 +144,43 @@ def clause_diagnostics(
                     "gold_size": len(gold),
                     "chosen_size": len(chosen),
                     "source": tr.source if tr else "",
+                    "chosen": format_postcondition(chosen),
+                    "demonstrated": format_postcondition(gold),
                 }
             )
         prev_clause = cc.clause
     return rows
+
+
+def standard_error(xs: Sequence[float]) -> float:
+    """The standard error of the mean of ``xs`` (sample standard deviation / √n; 0 for
+    fewer than two values)."""
+    n = len(xs)
+    if n < 2:
+        return 0.0
+    mean = math.fsum(xs) / n
+    return math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - 1) / n)
+
+
+def paired_difference(
+    base: Sequence[dict[str, Any]], other: Sequence[dict[str, Any]]
+) -> dict[str, Any]:
+    """``other`` − ``base`` per text (rows ``{"example", "ied", "end"}`` of two dev runs):
+    the texts both scored, the mean differences of IED and END with their standard errors,
+    and how many texts rose and fell. ``ValueError`` when the runs share no text."""
+    b = {int(r["example"]): r for r in base}
+    o = {int(r["example"]): r for r in other}
+    common = sorted(b.keys() & o.keys())
+    if not common:
+        raise ValueError("the two runs scored no text in common")
+    out: dict[str, Any] = {"texts": len(common)}
+    for m in ("ied", "end"):
+        d = [float(o[i][m]) - float(b[i][m]) for i in common]
+        out[m] = round(math.fsum(d) / len(d), 2)
+        out[f"{m}_se"] = round(standard_error(d), 2)
+        out[f"{m}_up"] = sum(x > 1e-9 for x in d)
+        out[f"{m}_down"] = sum(x < -1e-9 for x in d)
+    return out
 
 
 def summarize(per_text: list[dict[str, float]], rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -131,6 +197,8 @@ def summarize(per_text: list[dict[str, float]], rows: list[dict[str, Any]]) -> d
         "texts": n,
         "ied": round(math.fsum(r["ied"] for r in per_text) / n, 2) if n else 0.0,
         "end": round(math.fsum(r["end"] for r in per_text) / n, 2) if n else 0.0,
+        "ied_se": round(standard_error([r["ied"] for r in per_text]), 2),
+        "end_se": round(standard_error([r["end"] for r in per_text]), 2),
         "clauses": m,
         "gold_in_candidates": mean([float(r["gold_in_cands"]) for r in rows]),
         "oracle_jaccard": mean([r["oracle_jaccard"] for r in rows]),

@@ -4,7 +4,8 @@ These are what ``envlex predict`` prints: :func:`predict_example` shows one text
 clause; :func:`predict_all` runs every test text in order (the lexicon grows across texts)
 and averages, with how well new verbs were mapped; :func:`predict_dev` trains on a part of
 the training texts only and scores a held-out dev part of them, with per-clause diagnostics
-(it reads no test text).
+(it reads no test text), or every fit text over several folds; :func:`compare_dev` compares
+two such runs text by text.
 """
 
 from __future__ import annotations
@@ -12,14 +13,21 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict
 from typing import Any
 
 from envlex.config import cache_dir
+from envlex.errors import InputError
 from envlex.evaluation.metrics import end, ied, jaccard
 from envlex.language.lexical import verb_key
-from envlex.model.dev import clause_diagnostics, load_or_train_dev, summarize
+from envlex.model.dev import (
+    clause_diagnostics,
+    dev_folds,
+    load_or_train_dev,
+    paired_difference,
+    summarize,
+)
 from envlex.model.envlex_parts import ABLATIONS, EnvlexParts, parts_for, training_config
 from envlex.model.inference import Components
 from envlex.model.store import StoredModel
@@ -224,44 +232,86 @@ def predict_dev(
     planner: str | None = None,
     cache: bool = True,
     limit: int | None = None,
+    folds: int = 1,
     progress: bool = False,
     on_text: Progress | None = None,
 ) -> dict[str, Any]:
-    """Train on the dev split's fit part, score its dev texts (see :mod:`envlex.model.dev`)."""
+    """Train on the dev split's fit part, score its dev texts (see :mod:`envlex.model.dev`);
+    with ``folds`` > 1, each of :func:`~envlex.model.dev.dev_folds`'s dev parts is scored by
+    its own model (``limit``: the first texts of each part)."""
     pipe = Pipeline.from_config(config, planner=planner)
-    t0 = time.perf_counter()
     train_config = pipe.config
     if variant in ABLATIONS:  # the envlex systems' model: trained as their parts say
         parts = parts_for(variant, EnvlexParts.from_config(pipe.config.get("envlex")))
         train_config = training_config(pipe.config, parts)
-    model, grounder, dev = load_or_train_dev(
-        corpus,
-        train_config,
-        lambda g: Components(g, pipe.planner, pipe.simulator),
-        str(cache_dir(pipe.config, "models")) if cache else None,
-        progress,
-    )
-    train_s = time.perf_counter() - t0
-    pipe = pipe.with_model(StoredModel(model, grounder, {"corpus": "veil500-dev"}), "dev split")
-    system = pipe.system(variant)
-    ids = list(dev)[:limit] if limit else list(dev)
+    seed = int(pipe.config.get("seed", 13))
     per_text: list[dict[str, Any]] = []
     rows: list[dict[str, Any]] = []
     seconds: list[float] = []
-    for ex, pred, row, secs in _predict_texts(system, corpus, ids, pipe.simulator, "dev", on_text):
-        seconds.append(secs)
-        per_text.append(row)
-        rows.extend(clause_diagnostics(ex, pred, system))
+    per_fold: list[dict[str, Any]] = []
+    for split in dev_folds(corpus.train_ids, seed, folds):
+        t0 = time.perf_counter()
+        model, grounder, dev = load_or_train_dev(
+            corpus,
+            train_config,
+            lambda g: Components(g, pipe.planner, pipe.simulator),
+            str(cache_dir(pipe.config, "models")) if cache else None,
+            progress,
+            split if folds > 1 else None,
+        )
+        train_s = time.perf_counter() - t0
+        fold = pipe.with_model(StoredModel(model, grounder, {"corpus": "veil500-dev"}), "dev split")
+        system = fold.system(variant)
+        ids = list(dev)[:limit] if limit else list(dev)
+        texts: list[dict[str, Any]] = []
+        for ex, pred, row, secs in _predict_texts(system, corpus, ids, fold.simulator, "dev",
+                                                  on_text):  # fmt: skip
+            seconds.append(secs)
+            texts.append(row)
+            rows.extend(clause_diagnostics(ex, pred, system))
+        per_text.extend(texts)
+        tuning = model.meta.get("tuning", {})
+        per_fold.append(
+            dict(
+                texts=len(texts),
+                ied=_mean(r["ied"] for r in texts),
+                end=_mean(r["end"] for r in texts),
+                train_seconds=round(train_s, 1),
+                lexicon_entries=len(model.lexicon),
+                tuning_clauses=tuning.get("clauses", 0),
+                tuning_gold_in_candidates=tuning.get("gold_in_candidates", 0),
+                ranker=model.meta.get("ranker", {}),
+            )
+        )
     summary = summarize(per_text, rows)
     seconds.sort()
-    tuning = model.meta.get("tuning", {})
-    summary.update(
-        variant=variant,
-        seconds_median=round(seconds[len(seconds) // 2], 2) if seconds else 0.0,
-        train_seconds=round(train_s, 1),
-        lexicon_entries=len(model.lexicon),
-        tuning_clauses=tuning.get("clauses", 0),
-        tuning_gold_in_candidates=tuning.get("gold_in_candidates", 0),
-        ranker=model.meta.get("ranker", {}),
-    )
-    return {"summary": summary, "texts": per_text, "clauses": rows}
+    summary.update(variant=variant, folds=folds)
+    summary["seconds_median"] = round(seconds[len(seconds) // 2], 2) if seconds else 0.0
+    if folds == 1:  # the single split's model, as before folds existed
+        summary.update({k: v for k, v in per_fold[0].items() if k not in ("texts", "ied", "end")})
+    doc: dict[str, Any] = {"summary": summary, "texts": per_text, "clauses": rows}
+    if folds > 1:
+        doc["folds"] = per_fold
+    return doc
+
+
+def compare_dev(base: Mapping[str, Any], other: Mapping[str, Any]) -> dict[str, Any]:
+    """Two ``predict_dev`` documents (``--json`` outputs) compared text by text: the paired
+    differences ``other`` − ``base`` (:func:`~envlex.model.dev.paired_difference`); an
+    :class:`~envlex.errors.InputError` for a document that is not one."""
+
+    def number(x: object) -> bool:
+        return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+    for name, doc in (("first", base), ("second", other)):
+        texts = doc.get("texts") if isinstance(doc, Mapping) else None
+        if not isinstance(texts, list) or not all(
+            isinstance(r, Mapping) and all(number(r.get(k)) for k in ("example", "ied", "end"))
+            for r in texts
+        ):
+            raise InputError(f"the {name} file is not the output of envlex predict --dev --json")
+    try:
+        diff = paired_difference(base["texts"], other["texts"])
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    return {"difference": diff, "base": base.get("summary", {}), "other": other.get("summary", {})}
