@@ -46,6 +46,25 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     assert families == set(FAMILIES) - {"rw"}  # every family, no other (rw needs a relation)
 
 
+def test_verb_roles_say_which_described_objects_a_known_verb_changes() -> None:
+    """``vr`` pairs the verb with each literal over roles: moving what the text names and
+    moving something else are told apart, per verb; a protocol hiding the verb zeroes them."""
+    env = kitchen()
+    ctx = rank_context(_clause("throw", "cup", "sink"), None, env.atoms,
+                       {"Cup_1": "d0", "Sink_1": "d1"})  # fmt: skip
+    named = indicators(ctx, lf("(On Cup_1 Sink_1)"), "lexicon")
+    other = indicators(ctx, lf("(On Mug_1 Sink_1) & (Near Robot Mug_1)"), "lexicon")
+    assert "vr|throw|+On(d0,d1)" in named and "vr|throw|+On(d0,d1)" not in other
+    assert {"vr|throw|+On(o,d1)", "vr|throw|+Near(R,o)"} <= set(other)
+    assert not any(n.startswith("vr|") for n in indicators(ctx, lf("(On Cup_1 Sink_1)"),
+                                                           "lexicon", frozenset({"vr"})))
+    lists = [[_item(0.0, *other), _item(1.0, *named)]] * 3
+    assert "vr|throw|+On(d0,d1)" not in fit(lists, 1e-3, drop=("vr",)).names
+    ranker = fit(lists, 1e-3)
+    at = ranker.names.index("vr|throw|+On(d0,d1)")
+    assert ranker.sparse[at] > 0 and ranker.without_verb("throw").sparse[at] == 0.0
+
+
 def test_derived_roles_name_undescribed_objects_by_their_tie_to_a_described_one() -> None:
     """With ``derived``, an undescribed object of the role family is a part (``p``), the host
     (``h``), the support (``s``) or a namesake (``m``) of a described one; else ``o``."""
@@ -213,12 +232,13 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True, True, True, True) == ()
-    assert _dropped(True, True) == ("wp", "lx", "rw")
-    assert _dropped(False, True, True, True, True) == ("rg",)
-    assert _dropped(True, False, True, True, True) == ("ws",)
-    assert _dropped(True, True, True, True) == ("rw",)
-    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw")
+    assert _dropped(True, True, True, True, True, True) == ()
+    assert _dropped(True, True) == ("wp", "lx", "rw", "vr")
+    assert _dropped(False, True, True, True, True, True) == ("rg",)
+    assert _dropped(True, False, True, True, True, True) == ("ws",)
+    assert _dropped(True, True, True, True, True) == ("vr",)
+    assert _dropped(True, True, True, True, verb_roles=True) == ("rw",)
+    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw", "vr")
 
 
 def test_relation_indicators_name_each_literal_by_the_objects_a_relation_word_links() -> None:

@@ -29,6 +29,11 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   the verb's kind do to what the text describes, which a verb no training text uses shares
   with the known verbs of its kind (only the unseen-verb ranker can weigh it: ``[model]
   ranker_unseen_classes``).
+* ``vr`` verb × a literal of the postcondition over roles, as ``rg`` names them
+  (``throw|+On(d0,d1)``, ``throw|+On(o,o)``): which of the described objects a known verb
+  changes, and how, so that an entry that also moves things the text does not name can lose
+  to one that moves what it names (off by default: ``[model] ranker_verb_roles``;
+  docs/model.md);
 * ``rw`` per relation word of the clause, a literal with the two objects the word links as
   ``L`` and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
   whatever the verb (off by default: ``[model] ranker_relations`` and
@@ -50,8 +55,8 @@ from envlex.world.instruction import Clause
 
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
-    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw"
-)
+    "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw", "vr",
+)  # fmt: skip
 
 
 #: The verb the unseen-verb ranker's indicators name: any verb (it ranks new verbs' forms).
@@ -190,7 +195,7 @@ def _derived_role(obj: str, ctx: RankContext) -> str:
 
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
 #: when scoring with a ranker that has none of their names.
-OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw"})
+OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw", "vr"})
 
 
 def indicators(
@@ -219,9 +224,12 @@ def indicators(
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
     lx = "lx" not in skip and bool(ctx.classes)
-    roles = [_role(lit, ctx) for lit in post] if lx or "rg" not in skip else []
+    wanted = lx or not {"rg", "vr"} <= skip
+    roles = [_role(lit, ctx) for lit in post] if wanted else []
     if "rg" not in skip:
         out.extend(f"rg|{r}" for r in roles)
+    if "vr" not in skip:
+        out.extend(f"vr|{v}|{r}" for r in roles)
     if lx:
         out.extend(f"lx|{c}|{r}" for c in ctx.classes for r in roles)
     if not {"ws", "wp"} <= skip:

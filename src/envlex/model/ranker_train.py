@@ -238,13 +238,16 @@ def _dropped(
     predicates: bool = False,
     classes: bool = False,
     relations: bool = False,
+    verb_roles: bool = False,
 ) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
     state family unless ``words``, the word × predicate family unless ``predicates``, the
     verb-class family unless ``classes`` (only ever the unseen-verb ranker's), the
-    relation-word family unless ``relations``."""
+    relation-word family unless ``relations``, the verb × role family unless ``verb_roles``
+    (only ever the main ranker's: a new verb has no indicator of its own)."""
     switches = (
-        ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations)
+        ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations),
+        ("vr", verb_roles),
     )  # fmt: skip
     return tuple(f for f, keep in switches if not keep)
 
@@ -286,6 +289,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         derived_roles=tcfg.ranker_derived_roles,
         unseen_classes=tcfg.ranker_unseen_classes,
         relations=tcfg.ranker_relations,
+        verb_roles=tcfg.ranker_verb_roles,
         unseen_relations=tcfg.ranker_unseen_relations,
         unseen_backoff=tcfg.ranker_unseen_backoff,
         target=tcfg.ranker_target,
@@ -313,6 +317,7 @@ def train_ranker(
     derived_roles: bool = False,
     unseen_classes: bool = False,
     relations: bool = False,
+    verb_roles: bool = False,
     unseen_relations: bool = False,
     unseen_backoff: bool = False,
     target: str = "closest",
@@ -329,7 +334,8 @@ def train_ranker(
     names an undescribed object by its tie to a described one; the meta records both;
     ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``;
     ``relations`` / ``unseen_relations``: the main / unseen-verb ranker weighs the
-    relation-word family ``rw``;
+    relation-word family ``rw``; ``verb_roles``: the main ranker weighs the verb × role
+    family ``vr``;
     ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
     new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
     first (:data:`~envlex.model.ranker.TARGETS`).
@@ -350,12 +356,12 @@ def train_ranker(
     made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles, unseen_backoff)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    drop = _dropped(roles, words, word_predicates, relations=relations)
+    drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles)
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
-        relations=relations,
+        relations=relations, verb_roles=verb_roles,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))

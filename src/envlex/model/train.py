@@ -63,7 +63,6 @@ __all__ = [
 
 #: Steps tried by ``step = "auto"`` (the paper's 0.005 first).
 STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
-
 #: Gold modes tried by ``gold = "auto"`` (held-out choice on the tuning split).
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
@@ -110,6 +109,7 @@ class TrainConfig:
     ranker_unseen_classes: bool = False  # lx: the verb's WordNet class × role, unseen ranker
     ranker_relations: bool = False  # rw: relation word × literal, main / unseen (tried)
     ranker_unseen_relations: bool = False
+    ranker_verb_roles: bool = False  # vr: verb × role literal, main ranker only (tried)
     ranker_unseen_backoff: bool = False  # unseen-verb lists with verb back-off's entries
     ranker_target: str = "closest"  # what the rankers' fits put first (ranker.TARGETS)
 
