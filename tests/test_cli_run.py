@@ -135,6 +135,17 @@ def test_search_origin_is_named() -> None:
     assert describe_origin(tr, None).startswith("test-time search")
 
 
+def test_trimmed_origin_names_the_entry_and_the_cut() -> None:
+    from envlex.pipeline import describe_origin
+
+    tr = ClauseTrace("put(cup)", "(On Cup_1 Table_1)", "trimmed", "put train 12#2")
+    said = describe_origin(tr, lambda kind, ex, i: "Put the cup on the table")
+    assert said == (
+        "lexicon entry of verb 'put' learned from training example 12, clause 3 \"Put the cup "
+        'on the table", kept to its literals about the described objects'
+    )
+
+
 # --------------------------------------------------------------------------- subprocess
 
 

@@ -114,7 +114,7 @@ NO_LEX = InferenceConfig(use_lexicon=False)
 def test_trimmed_keeps_only_the_literals_about_described_objects() -> None:
     """``backoff_trim``: a borrowed form keeps the literals about an object the clause
     describes; one left with none, or with no-ops only, is dropped; an untouched one stays."""
-    from envlex.model.inference import trimmed
+    from envlex.semantics.plausibility import trimmed
 
     env = kitchen()  # the cup stands on the sink
     whole = lf("(Grasping Robot Cup_1) & (On Mug_1 Table_1)")
@@ -124,6 +124,33 @@ def test_trimmed_keeps_only_the_literals_about_described_objects() -> None:
     out = trimmed([whole, own, noop, other], ["Cup_1"], env)
     assert [sorted(map(str, f.postcondition)) for f in out] == [["(Grasping Robot Cup_1)"]] * 2
     assert out[1] is own and out[0].entry.source == whole.entry.source
+
+
+def test_lexicon_trim_adds_each_form_cut_to_the_described_objects() -> None:
+    """``lexicon_trim``: beside a lexicon form that also moves an undescribed object, the same
+    form kept to its literals about the described ones, with the source ``trimmed``."""
+    from envlex.model.inference import TRIMMED, candidates
+    from envlex.semantics.logical_form import LexicalEntry
+
+    lex = Lexicon()
+    post = parse_postcondition("(On Cup_1 Table_1) & (Grasping Robot Mug_1)")
+    lex.add(LexicalEntry.from_postcondition("put", post, origin="train 1#0"))
+    comp = comps(FakePlanner())
+    w = weights(obj_precision=1.0, anchor_similarity=1.0)
+
+    def ranked(cfg: InferenceConfig) -> dict[str, set[str]]:
+        out, _, _ = candidates(PUT, None, kitchen(), None, lex, FeatureStats(), w, comp, cfg)
+        by: dict[str, set[str]] = {}
+        for c in out:
+            by.setdefault(c.source, set()).add(format_postcondition(c.form.postcondition))
+        return by
+
+    plain = ranked(InferenceConfig(use_search=False))
+    cut = ranked(InferenceConfig(use_search=False, lexicon_trim=True))
+    assert TRIMMED not in plain and cut["lexicon"] == plain["lexicon"]
+    assert "(Grasping Robot Mug_1) & (On Cup_1 Table_1)" in plain["lexicon"]
+    assert "(On Cup_1 Table_1)" in cut[TRIMMED]
+    assert all("Mug_1" not in p for p in cut[TRIMMED])
 
 
 def test_backoff_trim_is_read_from_the_configuration() -> None:

@@ -40,7 +40,7 @@ from envlex.semantics.logical_form import (
     Postcondition,
     format_postcondition,
 )
-from envlex.semantics.plausibility import is_noop
+from envlex.semantics.plausibility import trimmed
 from envlex.semantics.search import SearchResult, referred_objects, search
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Environment, Literal
@@ -71,6 +71,9 @@ class InferenceConfig:
     # ("described", or true: argmax ρ per description) or that the search refers to
     # ("referred"); an entry borrowed whole also brings what its clause did to other objects
     backoff_trim: bool | str = False
+    # a lexicon form also as a candidate "trimmed" to its literals about the described objects
+    # (argmax ρ per description): an entry brings what its clause did to other objects too
+    lexicon_trim: bool = False
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
 
     @classmethod
@@ -97,6 +100,10 @@ class Scored:
     source: str  # "lexicon" or "search"
     score: float
     feats: np.ndarray = field(compare=False, repr=False)
+
+
+#: The source of a lexicon form trimmed to its literals about the described objects.
+TRIMMED = "trimmed"
 
 
 def rank_order(c: Scored) -> tuple[float, str]:
@@ -128,25 +135,6 @@ def described_objects(cc: ClauseContext) -> dict[str, str]:
         best = cc.best(d)
         if best is not None and best not in out:
             out[best] = f"d{d}"
-    return out
-
-
-def trimmed(
-    forms: Sequence[LogicalForm], objects: Iterable[str], env: Environment
-) -> list[LogicalForm]:
-    """Each form with only its literals about one of ``objects`` (a state literal: about its
-    object); forms left with none, or with only literals that already hold, are dropped."""
-    keep = set(objects)
-    out = []
-    for lf in forms:
-        post = lf.postcondition
-        kept = frozenset(lit for lit in post if keep.intersection(lit.atom.objects))
-        if kept == post:
-            out.append(lf)
-        elif kept and not is_noop(kept, env):
-            e = lf.entry
-            form = LogicalForm.from_postcondition(e.verb, kept, source=e.source, origin=e.origin)
-            out.append(form)
     return out
 
 
@@ -299,6 +287,10 @@ def candidates(
             if source == "backoff" and cfg.backoff_trim:
                 forms = trimmed(forms, kept_objects(), env)
             pool.extend((lf, source, offset) for lf in forms)
+            if source == "lexicon" and cfg.lexicon_trim:
+                whole = {lf.postcondition for lf in forms}
+                cut = trimmed(forms, described_objects(cc).keys(), env)
+                pool.extend((lf, TRIMMED, offset) for lf in cut if lf.postcondition not in whole)
     if cfg.use_search:
         res = comp.search(  # type: ignore[misc]
             clause,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from envlex.world.action import Action
@@ -133,6 +133,9 @@ def describe_origin(trace: ClauseTrace, lookup: Lookup | None) -> str:
             f"{how}: its lexicon entry learned from training example {m.group(2)}, "
             f"clause {int(m.group(3)) + 1}{quoted}"
         )
+    if trace.source == "trimmed":
+        whole = replace(trace, source="lexicon")
+        return f"{describe_origin(whole, lookup)}, kept to its literals about the described objects"
     if trace.source != "lexicon":
         return f"{trace.source or 'unknown source'} {trace.origin}".strip()
     if not m:

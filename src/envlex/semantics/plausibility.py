@@ -3,13 +3,15 @@
 Instantiation (:mod:`envlex.semantics.instantiate`), the environment-driven search and the
 UBL row reject with these checks, before any planner call, goals that no plan can reach: an
 object on or in two things, grasping what cannot be grasped, a state its category never has.
+:func:`trimmed` cuts forms down to their literals about given objects (verb back-off's
+borrowed forms, and the trimmed lexicon forms of ``[model] lexicon_trim``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 
-from envlex.semantics.logical_form import Postcondition
+from envlex.semantics.logical_form import LogicalForm, Postcondition
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 
 #: Category → the state names its objects may have.
@@ -113,3 +115,22 @@ def physically_plausible(
 def is_noop(post: Postcondition, env: Environment) -> bool:
     """Whether ``post`` already holds in ``env`` (the planner would do nothing)."""
     return env.holds(post)
+
+
+def trimmed(
+    forms: Sequence[LogicalForm], objects: Iterable[str], env: Environment
+) -> list[LogicalForm]:
+    """Each form with only its literals about one of ``objects`` (a state literal: about its
+    object); forms left with none, or with only literals that already hold, are dropped."""
+    keep = set(objects)
+    out = []
+    for lf in forms:
+        post = lf.postcondition
+        kept = frozenset(lit for lit in post if keep.intersection(lit.atom.objects))
+        if kept == post:
+            out.append(lf)
+        elif kept and not is_noop(kept, env):
+            e = lf.entry
+            form = LogicalForm.from_postcondition(e.verb, kept, source=e.source, origin=e.origin)
+            out.append(form)
+    return out
