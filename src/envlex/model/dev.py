@@ -155,11 +155,9 @@ def clause_diagnostics(
 def standard_error(xs: Sequence[float]) -> float:
     """The standard error of the mean of ``xs`` (sample standard deviation / √n; 0 for
     fewer than two values)."""
-    n = len(xs)
-    if n < 2:
-        return 0.0
-    mean = math.fsum(xs) / n
-    return math.sqrt(math.fsum((x - mean) ** 2 for x in xs) / (n - 1) / n)
+    import statistics
+
+    return statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else 0.0
 
 
 def paired_difference(

@@ -40,7 +40,7 @@ from envlex.semantics.logical_form import (
     Postcondition,
     format_postcondition,
 )
-from envlex.semantics.plausibility import trimmed
+from envlex.semantics.plausibility import TRIMMED, trimmed
 from envlex.semantics.search import SearchResult, referred_objects, search
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Environment, Literal
@@ -100,10 +100,6 @@ class Scored:
     source: str  # "lexicon" or "search"
     score: float
     feats: np.ndarray = field(compare=False, repr=False)
-
-
-#: The source of a lexicon form trimmed to its literals about the described objects.
-TRIMMED = "trimmed"
 
 
 def rank_order(c: Scored) -> tuple[float, str]:
@@ -254,12 +250,16 @@ def candidates(
     pool: list[tuple[LogicalForm, str, float]] = []
     explored = approximated = 0
 
+    @functools.cache  # once per clause: trimming and the re-ranking share it
+    def described() -> dict[str, str]:
+        return described_objects(cc)
+
     @functools.cache  # once per clause, not per borrowed entry
     def kept_objects() -> Iterable[str]:
         if cfg.backoff_trim == "referred":
             expand = cfg.search_expand and not entries
             return referred_objects(clause, prev_clause, env, comp.grounder, gctx, expand)
-        return described_objects(cc).keys()
+        return described().keys()
 
     if cfg.use_lexicon:
         score_lex = scorer("lexicon")
@@ -289,7 +289,7 @@ def candidates(
             pool.extend((lf, source, offset) for lf in forms)
             if source == "lexicon" and cfg.lexicon_trim:
                 whole = {lf.postcondition for lf in forms}
-                cut = trimmed(forms, described_objects(cc).keys(), env)
+                cut = trimmed(forms, described().keys(), env)
                 pool.extend((lf, TRIMMED, offset) for lf in cut if lf.postcondition not in whole)
     if cfg.use_search:
         res = comp.search(  # type: ignore[misc]
@@ -319,7 +319,7 @@ def candidates(
             best[key] = s
     ranked = sorted(best.values(), key=rank_order)
     if comp.rerank is not None:
-        ranked = comp.rerank(clause, prev_clause, env, ranked, described_objects(cc))
+        ranked = comp.rerank(clause, prev_clause, env, ranked, described())
     return ranked, explored, approximated
 
 

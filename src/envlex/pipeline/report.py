@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from envlex.semantics.plausibility import TRIMMED
 from envlex.world.action import Action
 from envlex.world.environment import Atom, Environment
 from envlex.world.instruction import Clause, ClauseTrace, Condition
@@ -133,7 +134,7 @@ def describe_origin(trace: ClauseTrace, lookup: Lookup | None) -> str:
             f"{how}: its lexicon entry learned from training example {m.group(2)}, "
             f"clause {int(m.group(3)) + 1}{quoted}"
         )
-    if trace.source == "trimmed":
+    if trace.source == TRIMMED:
         whole = replace(trace, source="lexicon")
         return f"{describe_origin(whole, lookup)}, kept to its literals about the described objects"
     if trace.source != "lexicon":

@@ -117,6 +117,11 @@ def is_noop(post: Postcondition, env: Environment) -> bool:
     return env.holds(post)
 
 
+#: The source of a lexicon form trimmed to its literals about the described objects
+#: (``[model] lexicon_trim``).
+TRIMMED = "trimmed"
+
+
 def trimmed(
     forms: Sequence[LogicalForm], objects: Iterable[str], env: Environment
 ) -> list[LogicalForm]:
