@@ -34,6 +34,10 @@ def test_parts_from_config_refuse_unknown_keys_and_non_booleans() -> None:
     for bad in (-1, True, "2", float("nan")):
         with pytest.raises(InputError, match="backoff_penalty"):
             EnvlexParts.from_config({"backoff_penalty": bad})
+    assert EnvlexParts.from_config({"mbr_temperature": 2}).mbr_temperature == 2.0
+    for bad in (0, -1.0, True, "1", float("nan")):
+        with pytest.raises(InputError, match="mbr_temperature"):
+            EnvlexParts.from_config({"mbr_temperature": bad})
 
 
 def test_each_ablation_flips_one_part_and_is_a_row() -> None:

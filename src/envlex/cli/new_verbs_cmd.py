@@ -61,7 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="the envlex system's sparse ranker orders the candidates (its indicators of the "
         "hidden verb set to 0; a hidden verb's candidates go to its unseen-verb ranker, fit "
-        "again without that verb's clauses)",
+        "again without that verb's clauses); with [envlex] mbr it chooses by expected Jaccard",
     )
     p.add_argument(
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"

@@ -264,6 +264,8 @@ def run_protocol(
     jobs: int = 1,
     ranker: SparseRanker | None = None,
     unseen: Mapping[str, SparseRanker] | None = None,
+    mbr: bool = False,
+    mbr_temperature: float = 1.0,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
@@ -273,9 +275,10 @@ def run_protocol(
     without it). ``ranker``: candidates are ordered by the envlex system's sparse ranker, with
     every indicator naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) on the
     hidden side, whose unseen-verb ranker is ``unseen[verb]`` when given (one fit without the
-    verb's clauses, :func:`unseen_rankers`). ``jobs > 1`` shares the cases among that many
-    forked processes; the report is the same as with one (cases are independent: the
-    lexicon does not grow here)."""
+    verb's clauses, :func:`unseen_rankers`); ``mbr``: it chooses by expected Jaccard at
+    ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`). ``jobs > 1`` shares the
+    cases among that many forked processes; the report is the same as with one (cases are
+    independent: the lexicon does not grow here)."""
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 
     cfg = replace(cfg, grow=False)
@@ -293,8 +296,9 @@ def run_protocol(
             out = ranker.without_verb(v)
             return replace(out, unseen=unseen[v]) if unseen is not None else out
 
-        comps = {v: replace(c, rerank=Reranker(hiding(v))) for v, c in comps.items()}
-        comp = replace(comp, rerank=Reranker(ranker))
+        t = mbr_temperature
+        comps = {v: replace(c, rerank=Reranker(hiding(v), mbr, t)) for v, c in comps.items()}
+        comp = replace(comp, rerank=Reranker(ranker, mbr, t))
     report = NewVerbReport(tuple(verbs))
     _WORK.update(
         cases=cases,
@@ -344,8 +348,11 @@ def new_verb_report(
     backoff_penalty: float = 0.0,
     jobs: int = 1,
     ranker: bool = False,
+    mbr: bool = False,
+    mbr_temperature: float = 1.0,
 ) -> NewVerbReport:
-    """The protocol on ``corpus``'s dev split (training texts only), with the dev model."""
+    """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
+    ``mbr``: with ``ranker``, the envlex system's expected-Jaccard choice."""
     from envlex.errors import InputError
     from envlex.model.dev import dev_split as split_of
     from envlex.model.dev import load_or_train_dev
@@ -385,6 +392,8 @@ def new_verb_report(
         jobs=jobs,
         ranker=model.ranker if ranker else None,
         unseen=unseen,
+        mbr=mbr and ranker,
+        mbr_temperature=mbr_temperature,
     )
     report.meta.update(
         seed=seed,
@@ -395,6 +404,8 @@ def new_verb_report(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         ranker=ranker,
+        mbr=mbr and ranker,
+        mbr_temperature=mbr_temperature if mbr and ranker else None,
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )

@@ -22,6 +22,10 @@ class EnvlexParts:
     backoff: bool = False
     realign: bool = False
     sparse_ranker: bool = True
+    # with the sparse ranker: choose by expected Jaccard under its softmax (model/choice.py)
+    mbr: bool = True
+    # the softmax's temperature for it: 1 is the distribution the ranker was fit as
+    mbr_temperature: float = 1.0
     # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
     backoff_penalty: float = 0.0
 
@@ -39,10 +43,13 @@ class EnvlexParts:
         penalty = cfg.pop("backoff_penalty", 0.0)
         if isinstance(penalty, bool) or not isinstance(penalty, int | float) or not penalty >= 0:
             raise InputError(f"[envlex] backoff_penalty must be a number >= 0, not {penalty!r}")
+        temp = cfg.pop("mbr_temperature", 1.0)
+        if isinstance(temp, bool) or not isinstance(temp, int | float) or not temp > 0:
+            raise InputError(f"[envlex] mbr_temperature must be a number > 0, not {temp!r}")
         bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
         if bad:
             raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
-        return cls(**cfg, backoff_penalty=float(penalty))
+        return cls(**cfg, backoff_penalty=float(penalty), mbr_temperature=float(temp))
 
 
 #: The envlex system and its ablations: system key -> the part it flips from the configured
@@ -54,6 +61,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-realize": "realize",
     "envlex-realign": "realign",
     "envlex-ranker": "sparse_ranker",
+    "envlex-mbr": "mbr",
 }
 
 
@@ -76,6 +84,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "realize": "realization from demonstrations",
         "realign": "re-aligned training clauses",
         "sparse_ranker": "the sparse ranker (16 features only)",
+        "mbr": "the expected-Jaccard choice",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

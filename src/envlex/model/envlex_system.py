@@ -15,7 +15,10 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   (:mod:`envlex.world.realign`), which is the ``[model] realign`` training switch;
 * ``sparse_ranker`` — the candidates are ordered by the sparse ranker
   (:mod:`envlex.model.ranker`: the 16 features plus indicators of verb × literal, head ×
-  category, ..., fit on the candidates of every training text) instead of the 16 CRF weights.
+  category, ..., fit on the candidates of every training text) instead of the 16 CRF weights;
+* ``mbr`` — with the sparse ranker, the candidate of highest expected Jaccard with the others
+  under the ranker's softmax is tried first (:mod:`envlex.model.choice`), not the one of
+  highest score.
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -145,7 +148,7 @@ def make_envlex_system(
     if chosen.sparse_ranker:
         if model.ranker is None:
             raise InputError("the model has no sparse ranker (retrain it)")
-        system.comp.rerank = Reranker(model.ranker)
+        system.comp.rerank = Reranker(model.ranker, chosen.mbr, chosen.mbr_temperature)
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
     if chosen.backoff:

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from envlex.model.choice import by_expected_jaccard
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import (
     ANY_VERB,
@@ -271,9 +272,15 @@ class Reranker:
     over :data:`ANY_VERB`, which was fit on such lists; the main ranker was hardly fit on them
     (ranking them with its verb-free weights reached less END than the CRF on the new-verb
     protocol). Any other verb it knows nothing about keeps the CRF's order (the unseen-verb
-    ranker never saw a lexicon entry's candidate)."""
+    ranker never saw a lexicon entry's candidate).
+
+    ``mbr``: the rescored candidates are then ordered by their expected Jaccard under the
+    ranker's softmax at ``temperature`` (:func:`envlex.model.choice.by_expected_jaccard`),
+    not by score."""
 
     ranker: SparseRanker
+    mbr: bool = False
+    temperature: float = 1.0
 
     def __call__(
         self,
@@ -292,4 +299,5 @@ class Reranker:
         if ranker is None:
             return ranked
         rescored = [replace(c, score=ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked]
-        return sorted(rescored, key=rank_order)
+        ordered = sorted(rescored, key=rank_order)
+        return by_expected_jaccard(ordered, self.temperature) if self.mbr else ordered

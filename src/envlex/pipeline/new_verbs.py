@@ -39,8 +39,10 @@ def new_verbs(
     ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``. ``cache`` false retrains the
     dev model and computes the report even when the result cache has it."""
     pipe = Pipeline.from_config(config, planner=planner)
+    parts = EnvlexParts.from_config(pipe.config.get("envlex"))
     if backoff_penalty is None:
-        backoff_penalty = EnvlexParts.from_config(pipe.config.get("envlex")).backoff_penalty
+        backoff_penalty = parts.backoff_penalty
+    mbr = ranker and parts.mbr  # the envlex system's choice goes with its ranker
     results = ResultCache(cache_dir(pipe.config, "results") if cache else None)
     key = result_key(
         run_context(pipe.config, pipe.planner.name, corpus_digest(corpus.root)),
@@ -50,6 +52,8 @@ def new_verbs(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         ranker=ranker,
+        mbr=mbr,
+        mbr_temperature=parts.mbr_temperature if mbr else None,
     )
     found = results.get(key)
     if isinstance(found, NewVerbReport):
@@ -68,6 +72,8 @@ def new_verbs(
         backoff_penalty=backoff_penalty,
         jobs=jobs,
         ranker=ranker,
+        mbr=mbr,
+        mbr_temperature=parts.mbr_temperature,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)

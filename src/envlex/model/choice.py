@@ -1,0 +1,64 @@
+"""Choosing among ranked candidates by their expected Jaccard (minimum Bayes risk).
+
+The sparse ranker is fit as a softmax over a clause's candidates (:func:`envlex.model.ranker.fit`):
+``p(c) ∝ exp(score(c))`` is its belief that ``c`` is the one closest to the demonstration.
+Taking the candidate of highest score ignores that many candidates overlap: a clause's list
+often holds one entry in several mappings and the search's forms that share most of their
+literals. The candidate with the highest *expected* Jaccard with the others,
+
+    u(c) = Σ_j p(c_j) · J(post(c), post(c_j)),
+
+is the one that agrees most with what the distribution as a whole says the clause changes
+(the minimum-Bayes-risk choice under the loss 1 − Jaccard), so a lone form with a slightly
+higher score loses to one the rest of the mass supports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from envlex.model.inference import Scored, rank_order
+
+#: Candidates with less probability than this are left out of the expectation (they could
+#: change it by at most this much each, and they make it quadratic in the list's length).
+MIN_PROBABILITY = 1e-4
+
+
+def softmax(scores: Sequence[float], temperature: float = 1.0) -> np.ndarray:
+    """exp(score / temperature), normalized; ``temperature`` > 0."""
+    s = np.asarray(scores, dtype=float) / temperature
+    e = np.exp(s - s.max())
+    return np.asarray(e / e.sum())
+
+
+def expected_jaccard(ranked: Sequence[Scored], temperature: float = 1.0) -> list[float]:
+    """u(c) of each candidate (in the order given) under the softmax of the scores."""
+    if not ranked:
+        return []
+    p = softmax([c.score for c in ranked], temperature)
+    keep = np.flatnonzero(p >= MIN_PROBABILITY)
+    # literal-incidence matrix: intersections of every pair at once, in integers
+    column: dict[object, int] = {}
+    rows = [[column.setdefault(lit, len(column)) for lit in c.form.postcondition] for c in ranked]
+    m = np.zeros((len(ranked), max(1, len(column))), dtype=np.int64)
+    for i, cols in enumerate(rows):
+        m[i, cols] = 1
+    size = m.sum(axis=1)
+    inter = m @ m[keep].T
+    union = size[:, None] + size[keep][None, :] - inter
+    jac = np.where(union > 0, inter / np.maximum(union, 1), 1.0)
+    return [float(x) for x in jac @ p[keep]]
+
+
+def by_expected_jaccard(ranked: Sequence[Scored], temperature: float = 1.0) -> list[Scored]:
+    """The candidates ordered by :func:`expected_jaccard`, best first, each with that as its
+    score (ties by the scores' order, then by postcondition text, so the order is the same
+    in every run)."""
+    if len(ranked) < 2:
+        return list(ranked)
+    util = expected_jaccard(ranked, temperature)
+    order = sorted(range(len(ranked)), key=lambda i: (-util[i], rank_order(ranked[i])))
+    return [replace(ranked[i], score=util[i]) for i in order]

@@ -1,0 +1,75 @@
+"""Choosing by expected Jaccard (envlex.model.choice) and the Reranker's ``mbr`` switch."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_inference import kitchen, lf
+
+from envlex.model.choice import by_expected_jaccard, expected_jaccard, softmax
+from envlex.model.features import N_FEATURES
+from envlex.model.inference import Scored
+from envlex.model.ranker import Reranker, SparseRanker
+from envlex.world.instruction import Clause, Description
+
+FEATS = np.zeros(N_FEATURES)
+
+
+def _scored(post: str, score: float) -> Scored:
+    return Scored(lf(post), "search", score, FEATS)
+
+
+def test_softmax_is_a_distribution_and_sharpens_with_a_low_temperature() -> None:
+    p = softmax([1.0, 0.0, 0.0])
+    assert p.sum() == pytest.approx(1.0)
+    assert p[0] == pytest.approx(math.e / (math.e + 2))
+    assert softmax([1.0, 0.0], 0.5)[0] > softmax([1.0, 0.0])[0]
+
+
+def test_a_form_the_rest_of_the_mass_supports_beats_a_lone_slightly_better_one() -> None:
+    # the lone form is the single most probable one, but two forms that share most of the
+    # other's literals hold more mass between them
+    lone = _scored("(Near Robot Cup_1)", 1.0)
+    both = _scored("(On Cup_1 Table_1) & (Grasping Robot Mug_1)", 0.9)
+    near = _scored("(On Cup_1 Table_1)", 0.8)
+    util = expected_jaccard([lone, both, near])
+    p = softmax([1.0, 0.9, 0.8])
+    assert util[0] == pytest.approx(p[0])  # it shares nothing with the others
+    assert util[1] == pytest.approx(p[1] + 0.5 * p[2])
+    assert util[2] == pytest.approx(p[2] + 0.5 * p[1])
+    out = by_expected_jaccard([lone, both, near])
+    assert [c.form for c in out] == [both.form, near.form, lone.form]
+    assert [c.score for c in out] == pytest.approx(sorted(util, reverse=True))
+
+
+def test_ties_keep_the_score_order_and_short_lists_pass_through() -> None:
+    a, b = _scored("(On Cup_1 Table_1)", 2.0), _scored("(In Cup_1 Sink_1)", 2.0)
+    out = by_expected_jaccard([a, b])
+    # equal scores, disjoint postconditions: equal utilities, so the text decides as before
+    assert [c.form for c in out] == [b.form, a.form]
+    assert [c.score for c in out] == pytest.approx([0.5, 0.5])
+    assert by_expected_jaccard([b, a]) == out
+    assert by_expected_jaccard([a]) == [a] and by_expected_jaccard([]) == []
+
+
+def test_the_reranker_chooses_by_expected_jaccard_only_when_asked() -> None:
+    env = kitchen()
+    clause = Clause("put", (Description("cup", "cup"),))
+    ranked = [
+        _scored("(Near Robot Cup_1)", 0.0),
+        _scored("(On Cup_1 Table_1) & (Grasping Robot Mug_1)", 0.0),
+        _scored("(On Cup_1 Table_1)", 0.0),
+    ]
+    names = ("va|put|+Grasping(Robot,x)", "va|put|+Near(Robot,x)", "va|put|+On(x,x)")
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([-0.1, 1.2, 1.0]))
+    plain = Reranker(ranker)(clause, None, env, ranked)
+    assert plain[0].form == ranked[0].form  # the best score
+    chosen = Reranker(ranker, mbr=True)(clause, None, env, ranked)
+    # the two forms that put the cup on the table hold more mass than walking up to it
+    assert [c.form for c in chosen] == [ranked[2].form, ranked[1].form, ranked[0].form]
+    assert {c.form for c in chosen} == {c.form for c in ranked}
+    # a cold softmax puts nearly all the mass on the best score: its form comes first again
+    cold = Reranker(ranker, mbr=True, temperature=0.05)(clause, None, env, ranked)
+    assert cold[0].form == ranked[0].form
