@@ -357,6 +357,7 @@ def new_verb_report(
     from envlex.model.dev import dev_split as split_of
     from envlex.model.dev import load_or_train_dev
 
+    mbr = mbr and ranker  # the choice goes with the sparse ranker
     seed = int(config.get("seed", 13))
     fit, dev, _ = split_of(corpus.train_ids, seed)
     if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
@@ -392,7 +393,7 @@ def new_verb_report(
         jobs=jobs,
         ranker=model.ranker if ranker else None,
         unseen=unseen,
-        mbr=mbr and ranker,
+        mbr=mbr,
         mbr_temperature=mbr_temperature,
     )
     report.meta.update(
@@ -404,8 +405,8 @@ def new_verb_report(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         ranker=ranker,
-        mbr=mbr and ranker,
-        mbr_temperature=mbr_temperature if mbr and ranker else None,
+        mbr=mbr,
+        mbr_temperature=mbr_temperature if mbr else None,
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )

@@ -40,16 +40,22 @@ class EnvlexParts:
             raise InputError(
                 f"[envlex]: unknown key(s) {', '.join(unknown)}; known: {', '.join(names)}"
             )
-        penalty = cfg.pop("backoff_penalty", 0.0)
-        if isinstance(penalty, bool) or not isinstance(penalty, int | float) or not penalty >= 0:
-            raise InputError(f"[envlex] backoff_penalty must be a number >= 0, not {penalty!r}")
-        temp = cfg.pop("mbr_temperature", 1.0)
-        if isinstance(temp, bool) or not isinstance(temp, int | float) or not temp > 0:
-            raise InputError(f"[envlex] mbr_temperature must be a number > 0, not {temp!r}")
+        penalty = _number(cfg.pop("backoff_penalty", 0.0), "backoff_penalty", 0.0, True)
+        temp = _number(cfg.pop("mbr_temperature", 1.0), "mbr_temperature", 0.0, False)
         bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
         if bad:
             raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
-        return cls(**cfg, backoff_penalty=float(penalty), mbr_temperature=float(temp))
+        return cls(**cfg, backoff_penalty=penalty, mbr_temperature=temp)
+
+
+def _number(value: object, key: str, low: float, inclusive: bool) -> float:
+    """``value`` as a float above ``low`` (or equal to it when ``inclusive``), else an error
+    naming ``[envlex] key`` (a boolean or NaN is no number)."""
+    x = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else None
+    if x is None or not (x >= low if inclusive else x > low):
+        bound = f">= {low:g}" if inclusive else f"> {low:g}"
+        raise InputError(f"[envlex] {key} must be a number {bound}, not {value!r}")
+    return x
 
 
 #: The envlex system and its ablations: system key -> the part it flips from the configured
