@@ -12,7 +12,7 @@ import pytest
 from fakes import walker
 
 from envlex.errors import InputError
-from envlex.evaluation.rows import ROWS, Row, select_rows
+from envlex.evaluation.rows import ROW_KEYS, ROWS, Row, select_rows
 from envlex.evaluation.runner import EvalText, SystemResult, run_experiment
 from envlex.evaluation.tables import ResultWriter, new_clause_report, table_csv, table_markdown
 from envlex.world.action import Action
@@ -111,6 +111,13 @@ def csv_without_seconds(path) -> list[list[str]]:
 def test_select_rows_order_parser_and_errors() -> None:
     assert [r.key for r in select_rows("full,chance")] == ["chance", "full"]
     assert [r.key for r in select_rows(None)] == [r.key for r in ROWS if r.default]
+    # a row run only by name: not among the defaults, there when named or with 'all'
+    assert "envlex-realign" not in [r.key for r in select_rows(None)]
+    assert [r.key for r in select_rows("envlex-realign")] == ["envlex-realign"]
+    assert [r.key for r in select_rows("all")] == list(ROW_KEYS)
+    assert [r.key for r in select_rows("veil,all")] == list(ROW_KEYS)
+    with pytest.raises(InputError, match="bogus"):
+        select_rows("all,bogus")
     assert select_rows("envlex-style")[0].key == "envlex-style"
     rows = select_rows("full,full-envlex", parser="envlex")
     assert [r.parser for r in rows] == ["envlex", "envlex"]

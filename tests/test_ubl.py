@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
 import random
 from dataclasses import dataclass
 
 import pytest
+from conftest import needs_veil
 
 from envlex.ubl.category import BWD, FWD, NP, S, cat_str, keep_args, parse_cat
 from envlex.ubl.chart import expectations, parse, root_edges
@@ -453,3 +455,30 @@ def test_cache_key_follows_config_and_split() -> None:
     assert UBLConfig.from_config({"rates": [2, 4], "passes": 2, "unknown": 1}) == UBLConfig(
         rates=(2.0, 4.0), passes=2
     )
+
+
+@needs_veil
+def test_ubl_trained_in_a_forked_process_is_the_same_model(corpus) -> None:  # noqa: ANN001
+    """With two jobs the evaluation trains UBL in a forked process while the models train;
+    it gives the model one process trains (here a small configuration, no cache)."""
+    from envlex.config import load_config
+    from envlex.evaluation.corpus_setup import CorpusSetup
+    from envlex.evaluation.rows import select_rows
+    from envlex.planning.planners import make_planner
+    from envlex.world.simulator import default_simulator
+
+    config = load_config(None)
+    config["ubl"] = {"rates": [1.0], "passes": 1, "beam": 4, "gold_beam": 4, "max_tokens": 6}
+    planner, sim = make_planner(None, config), default_simulator()
+    here = CorpusSetup(corpus, config, planner, sim, limit=1)
+    forked = CorpusSetup(corpus, config, planner, sim, limit=1)
+    forked.__dict__["grounder"] = here.grounder  # fit once: the same by construction
+    here.prepare(select_rows("ubl"), jobs=1)
+    forked.prepare(select_rows("ubl"), jobs=2)
+    assert "train_ubl_background" not in here.timings
+    assert forked.timings["train_ubl_background"] is True
+    # as a cached copy reads: the JSON leaves out weights of 0; the meta has the seconds
+    here_read = UBLModel.from_json(json.loads(json.dumps(here.ubl_model.to_json()))).to_json()
+    got = forked.ubl_model.to_json()
+    for key in ("config", "lexicon", "weights"):
+        assert got[key] == here_read[key]

@@ -10,7 +10,7 @@ from typing import Any
 from envlex.cli.demo_cmd import print_demo
 from envlex.config import load_config
 from envlex.errors import InputError
-from envlex.evaluation.rows import ROW_KEYS
+from envlex.evaluation.rows import BY_NAME, ROW_KEYS
 from envlex.pipeline.evaluate import evaluate
 from envlex.workers import default_jobs
 from envlex.world.veil import find_corpus, load_corpus, missing_corpus_message
@@ -29,12 +29,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "newest). "
             "Without VEIL-500 it says where it looked and runs the bundled demo."
         ),
-        epilog="systems: " + ", ".join(ROW_KEYS),
+        epilog="systems: " + ", ".join(ROW_KEYS) + ", all",
     )
     p.add_argument(
         "--systems",
         metavar="LIST",
-        help="comma-separated systems to run (default: all), e.g. full,veil",
+        help="comma-separated systems to run, e.g. full,veil, or 'all' (default: every row but "
+        + ", ".join(sorted(BY_NAME))
+        + ", which run only when named)",
     )
     p.add_argument(
         "--planner", metavar="NAME", help="planner (default: [planner] name of the configuration)"

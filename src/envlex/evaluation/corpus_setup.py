@@ -8,6 +8,7 @@ the configuration), so every row plans with the same ones.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from functools import cached_property
@@ -31,6 +32,7 @@ from envlex.semantics.lexicon import TrainingInstance, training_instances
 from envlex.ubl.learn import UBLModel
 from envlex.ubl.store import load_or_train as load_ubl
 from envlex.ubl.system import UBLSystem
+from envlex.workers import pool_worker_init
 from envlex.world.instruction import Clause, TextInput
 from envlex.world.veil import Corpus, Example, tuning_split
 
@@ -189,18 +191,41 @@ class CorpusSetup:
     def solver(self) -> b.Solver:
         return b.planner_solver(self.goal_solver)
 
-    def prepare(self, rows: Sequence[Row]) -> None:
-        """Train what the rows need before any system runs (the model fixes the grounder)."""
-        if any(r.key in MODEL_VARIANTS for r in rows):
-            _ = self.model
-        _ = self.grounder
-        if any(r.key == "ubl" for r in rows):
-            _ = self.ubl_model
-        for r in rows:
-            if r.key in ENVLEX_ROWS:
-                self.envlex_model(parts_for(r.key, self.envlex_parts))
-            elif r.key == "oracle-realized":
-                self.envlex_model(self.envlex_parts)
+    def prepare(self, rows: Sequence[Row], jobs: int = 1) -> None:
+        """Train what the rows need before any system runs (the model fixes the grounder).
+
+        With ``jobs > 1``, UBL (one process) trains in a forked process while the models
+        train here: their tuning keeps two processes busy only part of the time."""
+        models = any(r.key in MODEL_VARIANTS for r in rows)
+        ubl = any(r.key == "ubl" for r in rows)
+        background = None
+        if ubl and jobs > 1 and "ubl_model" not in self.__dict__ and self._same_grounder(models):
+            background = _UBLInBackground(self)
+        try:
+            if models:
+                _ = self.model
+            _ = self.grounder
+            for r in rows:
+                if r.key in ENVLEX_ROWS:
+                    self.envlex_model(parts_for(r.key, self.envlex_parts))
+                elif r.key == "oracle-realized":
+                    self.envlex_model(self.envlex_parts)
+            if background is not None:
+                model, seconds = background.result()
+                self.__dict__["ubl_model"] = model
+                self.timings.update(train_ubl=seconds, train_ubl_background=True)
+            elif ubl:
+                _ = self.ubl_model
+        finally:
+            if background is not None:
+                background.close()
+
+    def _same_grounder(self, models: bool) -> bool:
+        # UBL uses the model's grounder when the model is trained; a forked process fits
+        # one on the fit texts, the same unless the model is trained on re-aligned ones.
+        if not models or "grounder" in self.__dict__:
+            return True
+        return not (self.config.get("model") or {}).get("realign", False)
 
     # ---------------------------------------------------------------- texts
 
@@ -287,3 +312,35 @@ class CorpusSetup:
                 planning=self.planning,
             )
         raise KeyError(f"no system for row {row.key!r}")
+
+
+#: The setup a forked UBL process trains from (set before forking, inherited).
+_BACKGROUND: dict[str, CorpusSetup] = {}
+
+
+def _train_ubl_forked() -> tuple[str, float]:
+    setup = _BACKGROUND["setup"]
+    setup.progress = False  # the models' bars are the parent's
+    start = time.perf_counter()
+    model = setup.ubl_model
+    return json.dumps(model.to_json()), round(time.perf_counter() - start, 2)
+
+
+class _UBLInBackground:
+    """UBL trained (or read from its cache) in one forked process; ``result()`` waits."""
+
+    def __init__(self, setup: CorpusSetup) -> None:
+        import multiprocessing as mp
+
+        _BACKGROUND["setup"] = setup
+        self.pool = mp.get_context("fork").Pool(1, initializer=pool_worker_init)
+        self.pending = self.pool.apply_async(_train_ubl_forked)
+
+    def result(self) -> tuple[UBLModel, float]:
+        text, seconds = self.pending.get()  # re-raises the child's exception here
+        return UBLModel.from_json(json.loads(text)), seconds
+
+    def close(self) -> None:
+        self.pool.terminate()
+        self.pool.join()
+        _BACKGROUND.clear()

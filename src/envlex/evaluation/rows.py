@@ -7,6 +7,11 @@ from dataclasses import dataclass, replace
 from envlex.errors import InputError
 from envlex.model.envlex_parts import ABLATIONS, EnvlexParts, ablation_label
 
+#: Rows run only when named (or with ``all``): re-alignment, off in envlex, needs a model of
+#: its own, about 2.5 minutes of a cold ``make eval``'s training, for a row that measured a
+#: loss (docs/evaluation.md).
+BY_NAME: frozenset[str] = frozenset({"envlex-realign"})
+
 
 @dataclass(frozen=True)
 class Row:
@@ -18,7 +23,7 @@ class Row:
     paper_end: str = ""
     parser: str = "corpus"
     reproduced: bool = True
-    # run when no system is named (a row equal to another by construction is not)
+    # run when no system is named (``all`` runs every row)
     default: bool = True
 
 
@@ -36,7 +41,10 @@ ROWS: tuple[Row, ...] = (
     Row("full-envlex", "Full model (envlex parser)", parser="envlex"),
     Row("oracle", "Oracle: demonstrated postconditions"),
     # the envlex system and one row per part flipped; labels name the default [envlex] parts
-    *(Row(key, ablation_label(key, EnvlexParts())) for key in ABLATIONS),
+    *(
+        Row(key, ablation_label(key, EnvlexParts()), default=key not in BY_NAME)
+        for key in ABLATIONS
+    ),
     Row("oracle-realized", "Oracle: demonstrated postconditions, realized from demonstrations"),
 )
 #: The envlex rows (:data:`envlex.model.envlex_parts.ABLATIONS`).
@@ -61,11 +69,14 @@ CSV_COLUMNS: tuple[str, ...] = (
 
 
 def select_rows(spec: str | None, parser: str = "corpus") -> tuple[Row, ...]:
-    """The rows named in a comma list (every default row when empty), in table order;
-    ``parser`` replaces the corpus parse of every row but the envlex-parser one."""
+    """The rows named in a comma list (every default row when empty, every row for ``all``),
+    in table order; ``parser`` replaces the corpus parse of every row but the envlex-parser
+    one."""
     if parser not in ("corpus", "envlex"):
         raise InputError(f"unknown parser {parser!r} (known: corpus, envlex)")
     wanted = [w.strip() for w in (spec or "").split(",") if w.strip()]
+    if "all" in wanted:
+        wanted = [w for w in wanted if w != "all"] + list(ROW_KEYS)
     unknown = [w for w in wanted if w not in ROW_KEYS]
     if unknown:
         raise InputError(f"unknown system(s) {', '.join(unknown)}; known: {', '.join(ROW_KEYS)}")

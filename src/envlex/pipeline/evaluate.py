@@ -114,7 +114,7 @@ def evaluate(
         on_start(writer.dir)
     t0 = time.perf_counter()
     if todo:  # every row reused: nothing to train or load
-        setup.prepare(todo)
+        setup.prepare(todo, jobs)
     info["training_seconds"] = round(time.perf_counter() - t0, 2)
     info["training"] = dict(setup.timings)
     texts = setup.texts({r.parser for r in todo}) if todo else []
