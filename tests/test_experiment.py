@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -217,6 +218,48 @@ def test_jobs_two_equals_jobs_one(tmp_path) -> None:
     assert csv_without_seconds(a / "table3.csv") == csv_without_seconds(b / "table3.csv")
     assert (a / "examples.jsonl").read_bytes() == (b / "examples.jsonl").read_bytes()
     assert [[t.id for t in r.texts] for r in ra] == [[t.id for t in r.texts] for r in rb]
+
+
+class SharedGrowing(Growing):
+    """Growing, with a share (as the envlex rows of one model share a candidate memo); its
+    trace says which process answered."""
+
+    share = "one model"
+
+    def __init__(self, name: str) -> None:
+        super().__init__()
+        self.name = name
+
+    def predict(self, inp: TextInput) -> TextPrediction:
+        pred = super().predict(inp)
+        return TextPrediction(pred.actions, (ClauseTrace("go()", extra={"pid": os.getpid()}),))
+
+
+def test_systems_of_one_share_run_in_one_process() -> None:
+    from envlex.evaluation.runner import _tasks
+
+    def shared_factory(row: Row):
+        if row.key.startswith("envlex"):
+            return SharedGrowing(row.key)
+        return Growing() if row.key == "full" else Stateless(row.key)
+
+    rows = select_rows("chance,full,envlex,envlex-style,envlex-mbr")
+    systems = {r.key: shared_factory(r) for r in rows}
+    tasks = _tasks(systems, 7, 2)
+    assert tasks[:2] == [(("full",), list(range(7))), (("envlex", "envlex-style", "envlex-mbr"),
+                                                        list(range(7)))]  # fmt: skip
+    assert all(keys == ("chance",) for keys, _ in tasks[2:])
+    runs = {}
+    for jobs in (1, 2):
+        results = run_experiment(rows, make_texts(), shared_factory, walker(), jobs=jobs)
+        runs[jobs] = {r.row.key: r for r in results}
+    pids = {
+        key: {t.prediction.trace[0].extra["pid"] for t in runs[2][key].texts}
+        for key in ("envlex", "envlex-style", "envlex-mbr")
+    }
+    assert len(set.union(*pids.values())) == 1  # every text of the three in one process
+    for key, res in runs[1].items():
+        assert [t.score for t in res.texts] == [t.score for t in runs[2][key].texts]
 
 
 class Interrupting(Stateless):

@@ -269,6 +269,48 @@ def test_real_semantics_with_fakes_and_beam() -> None:
         assert "Cup_1" in pred.trace[0].postcondition
 
 
+def test_a_candidate_memo_gives_what_computing_gives() -> None:
+    """Systems sharing a memo read a clause's candidates computed once; another environment
+    or another re-ranking is not confused with them (the memo keeps candidates before it)."""
+    from envlex.model.candidate_memo import CandidateMemo
+    from envlex.model.inference import candidates
+
+    planner = FakePlanner()
+    take = Clause("take", (Description.from_text("cup"),))
+    w = weights(obj_precision=1.0, obj_recall=1.0, env_object_change=0.5)
+    cfg = InferenceConfig(search_rounds=1)
+    memo: CandidateMemo = CandidateMemo()
+    grounder = HeadGrounder()  # a collaborator: the same object, or no hit
+
+    def run(env: Environment, **kw):  # noqa: ANN202
+        comp = Components(grounder, planner, planner.sim, solve=planner.solve,
+                          grounding_context=FakeContext, **kw)  # fmt: skip
+        ranked, explored, _ = candidates(take, None, env, None, Lexicon(), STATS, w, comp, cfg)
+        return [(format_postcondition(c.form.postcondition), c.score) for c in ranked], explored
+
+    STATS = FeatureStats()
+    alone = run(kitchen())
+    assert alone[0] and alone[1] > 0
+    assert run(kitchen(), candidate_memo=memo) == alone and (memo.hits, memo.misses) == (0, 1)
+    assert run(kitchen(), candidate_memo=memo) == alone and memo.hits == 1
+    other = run(kitchen("Cup_2"), candidate_memo=memo)  # another environment: computed
+    assert memo.misses == 2 and other == run(kitchen("Cup_2"))
+
+    def negate(clause, prev, env, ranked, described):  # noqa: ANN001, ANN202
+        return [replace(c, score=-c.score) for c in ranked]
+
+    flipped = run(kitchen(), candidate_memo=memo, rerank=negate)
+    assert memo.hits == 2 and flipped[0] == [(p, -s) for p, s in alone[0]]
+    assert run(kitchen(), candidate_memo=memo) == alone  # the kept candidates are untouched
+    comp = Components(HeadGrounder(), planner, planner.sim, candidate_memo=memo)
+    candidates(take, None, kitchen(), None, Lexicon(), STATS, w, comp, cfg)
+    assert memo.misses == 3 and memo.hits == 3  # another grounder: computed, not read
+    small: CandidateMemo = CandidateMemo(size=1)
+    small.put("a", 1)
+    small.put("b", 2)
+    assert len(small) == 1 and small.get("a") is None and small.get("b") == 2
+
+
 def _model(lexicon: Lexicon) -> Model:
     w = weights(obj_precision=1.0)
     return Model(lexicon, FeatureStats(), w, w * 0, {})

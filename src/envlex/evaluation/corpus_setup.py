@@ -21,6 +21,7 @@ from envlex.evaluation.runner import EvalText
 from envlex.language.grounding import Grounder, GroundingContext
 from envlex.language.lexical import verb_key
 from envlex.language.parse import clauses_for
+from envlex.model.candidate_memo import CandidateMemo
 from envlex.model.envlex_parts import EnvlexParts, parts_for, training_config
 from envlex.model.envlex_system import make_envlex_system
 from envlex.model.inference import Components
@@ -66,6 +67,7 @@ class CorpusSetup:
         self.planning = PlanningConfig.from_config(self.config)
         self.timings: dict[str, float] = {}
         self._envlex_models: dict[str, tuple[Model, Grounder]] = {}
+        self._memos: dict[str, CandidateMemo] = {}
 
     # ---------------------------------------------------------------- data
 
@@ -273,7 +275,7 @@ class CorpusSetup:
         if row.key in ENVLEX_ROWS:
             parts = parts_for(row.key, self.envlex_parts)
             model, grounder = self.envlex_model(parts)
-            return make_envlex_system(
+            system = make_envlex_system(
                 row.key,
                 model,
                 self.planner,
@@ -283,6 +285,14 @@ class CorpusSetup:
                 planning=self.planning,
                 parts=self.envlex_parts,
             )
+            if parts.sparse_ranker:
+                # The rows of one model with the sparse ranker make the same candidates
+                # wherever their histories agree (those without it search differently).
+                system.share = f"envlex_model_realign_{parts.realign}"
+                system.comp.candidate_memo = self._memos.setdefault(
+                    system.share, CandidateMemo()
+                )
+            return system
         if row.key == "oracle-realized":
             from envlex.evaluation.oracle_realized import OracleSystem
             from envlex.semantics.demonstrations import BodyIndex

@@ -6,8 +6,10 @@ fakes (:class:`~envlex.evaluation.corpus_setup.CorpusSetup` builds the real syst
 
 Work is spread over processes with ``jobs > 1``: systems run in parallel, and the texts of a
 system whose lexicon does not grow (``grows`` false) are cut into chunks that run in
-parallel too. A growing system runs its texts in order in one process. Results are merged by
-(row, text position), so what is written does not depend on ``jobs``.
+parallel too. A growing system runs its texts in order in one process; growing systems with
+the same ``share`` (a candidate memo, :mod:`envlex.model.candidate_memo`) run one after the
+other in the same process. Results are merged by (row, text position), so what is written
+does not depend on ``jobs``.
 """
 
 from __future__ import annotations
@@ -145,17 +147,19 @@ def _worker_init() -> None:
     pool_worker_init()
 
 
-def _worker_task(
-    key: str, indexes: Sequence[int]
-) -> tuple[str, list[TextResult], dict[str, float]]:
+#: One system's results on a task's texts: (row key, results, planner counter deltas).
+_Done = tuple[str, list[TextResult], dict[str, float]]
+
+
+def _worker_task(keys: Sequence[str], indexes: Sequence[int]) -> list[_Done]:
     q = _WORK["queue"]
-    return _run_texts(key, indexes, lambda k: q.put(k))
+    return [_run_texts(key, indexes, lambda k: q.put(k)) for key in keys]
 
 
 def _cluster_task(
-    work: Mapping[str, Any], key: str, indexes: Sequence[int]
-) -> tuple[str, list[TextResult], dict[str, float]]:
-    return _run_texts(key, indexes, lambda k: None, work)
+    work: Mapping[str, Any], keys: Sequence[str], indexes: Sequence[int]
+) -> list[_Done]:
+    return [_run_texts(key, indexes, lambda k: None, work) for key in keys]
 
 
 def _chunks(n: int, parts: int) -> list[list[int]]:
@@ -274,14 +278,26 @@ def run_experiment(
     return finished_rows()
 
 
-def _tasks(systems: Mapping[str, System], n: int, jobs: int) -> list[tuple[str, list[int]]]:
-    # Growing systems first: each is one long task, the chunked ones fill in around them.
-    tasks: list[tuple[str, list[int]]] = []
+_Task = tuple[tuple[str, ...], list[int]]
+
+
+def _tasks(systems: Mapping[str, System], n: int, jobs: int) -> list[_Task]:
+    """(row keys, text positions) per task: growing systems first, each one long task (those
+    of one ``share`` one task together), then the chunks of the others filling in."""
+    tasks: list[_Task] = []
+    shared: dict[str, int] = {}  # share -> its task's position
     for key, system in sorted(
         systems.items(), key=lambda kv: (not kv[1].grows, ROW_KEYS.index(kv[0]))
     ):
+        share = getattr(system, "share", None) if system.grows else None
+        if share is not None and share in shared:
+            keys, chunk = tasks[shared[share]]
+            tasks[shared[share]] = ((*keys, key), chunk)
+            continue
+        if share is not None:
+            shared[share] = len(tasks)
         parts = 1 if system.grows else jobs * 3
-        tasks += [(key, chunk) for chunk in _chunks(n, parts)]
+        tasks += [((key,), chunk) for chunk in _chunks(n, parts)]
     return tasks
 
 
@@ -291,8 +307,9 @@ class _Merger:
     def __init__(self, tasks, by_key, done, report) -> None:
         self.by_key, self.done, self.report = by_key, done, report
         self.remaining: dict[str, int] = {}
-        for key, _ in tasks:
-            self.remaining[key] = self.remaining.get(key, 0) + 1
+        for keys, _ in tasks:
+            for key in keys:
+                self.remaining[key] = self.remaining.get(key, 0) + 1
         self.partial: dict[str, list[tuple[list[TextResult], dict[str, float]]]] = {
             k: [] for k in self.remaining
         }
@@ -322,9 +339,10 @@ def _run_cluster(
         tasks = _tasks(systems, len(texts), cluster_workers(client))
         merger = _Merger(tasks, by_key, done, report)
 
-        def on_done(task: tuple, result: tuple) -> None:
-            bars.update(task[0], len(task[1]))
-            merger.add(*result)
+        def on_done(task: _Task, result: list[_Done]) -> None:
+            for done_one in result:
+                bars.update(done_one[0], len(task[1]))
+                merger.add(*done_one)
 
         run_tasks(client, work, _cluster_task, tasks, on_done)
 
@@ -353,7 +371,8 @@ def _run_parallel(rows, by_key, texts, factory, simulator, stats, jobs, bars, do
                 if not a.ready():
                     still.append(a)
                     continue
-                merger.add(*a.get())  # re-raises a worker's exception here
+                for done_one in a.get():  # re-raises a worker's exception here
+                    merger.add(*done_one)
             waiting = still
         pool.close()
     except BaseException:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -28,7 +28,9 @@ import numpy as np
 from envlex.errors import InputError
 from envlex.language.grounding import GroundingContext
 from envlex.language.lexical import verb_key
-from envlex.model.features import ClauseContext, describe, env_mask, features, reanchored
+from envlex.model.candidate_memo import CandidateMemo, Ident
+from envlex.model.features import ClauseContext, env_mask, features, reanchored
+from envlex.model.scored import Scored, clause_trace, planner_outcome, rank_order
 from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_left
@@ -38,7 +40,6 @@ from envlex.semantics.logical_form import (
     LexicalEntry,
     LogicalForm,
     Postcondition,
-    format_postcondition,
 )
 from envlex.semantics.plausibility import TRIMMED, trimmed
 from envlex.semantics.search import SearchResult, referred_objects, search
@@ -90,21 +91,6 @@ class InferenceConfig:
         if known.get("backoff_trim", False) not in (False, True, "described", "referred"):
             raise InputError('[model] backoff_trim must be false, true, "described" or "referred"')
         return cls(**known)
-
-
-@dataclass(frozen=True)
-class Scored:
-    """A candidate with its source, score and features."""
-
-    form: LogicalForm
-    source: str  # "lexicon" or "search"
-    score: float
-    feats: np.ndarray = field(compare=False, repr=False)
-
-
-def rank_order(c: Scored) -> tuple[float, str]:
-    """The order of ranked candidates: best score first, ties by postcondition text."""
-    return (-c.score, format_postcondition(c.form.postcondition))
 
 
 #: Plans a postcondition from an environment (a :class:`~envlex.planning.solve.GoalSolver`).
@@ -168,6 +154,7 @@ class Components:
     execute: FormExecute | None = None
     extra_entries: ExtraEntries | None = None
     rerank: Rerank | None = None
+    candidate_memo: CandidateMemo[tuple[tuple[Scored, ...], int, int]] | None = None
 
     def __post_init__(self) -> None:
         if self.instantiate is None:
@@ -202,9 +189,43 @@ def candidates(
     ``recent`` lists the objects touched by the actions so far, oldest first (for anaphora).
 
     Candidates with the same ground postcondition merge (the higher score is kept).
+    ``comp.candidate_memo`` (shared by systems of one model) keeps them before ``comp.rerank``.
     """
+    entries = tuple(lexicon.entries(verb_of(clause)))
+    memo, key = comp.candidate_memo, None
+    found = None
+    if memo is not None:
+        extra = comp.extra_entries if not entries[: cfg.max_entries] else None
+        helpers = (extra, stats, comp.grounder, comp.grounding_context, comp.instantiate)
+        key = (clause, prev_clause, env, prev_form, tuple(recent), entries, weights.tobytes(),
+               cfg, *map(Ident, (*helpers, comp.search)))  # fmt: skip
+        found = memo.get(key)
+    if found is None:
+        found = _candidates(clause, prev_clause, env, prev_form, list(entries), stats, weights,
+                            comp, cfg, recent)  # fmt: skip
+        if memo is not None:
+            memo.put(key, found)
+    kept, explored, approximated = found
+    ranked = list(kept)
+    if comp.rerank is not None:
+        cc = clause_context(clause, env, comp, recent)
+        ranked = comp.rerank(clause, prev_clause, env, ranked, described_objects(cc))
+    return ranked, explored, approximated
+
+
+def _candidates(
+    clause: Clause,
+    prev_clause: Clause | None,
+    env: Environment,
+    prev_form: LogicalForm | None,
+    entries: Sequence[LexicalEntry],
+    stats: FeatureStats,
+    weights: np.ndarray,
+    comp: Components,
+    cfg: InferenceConfig,
+    recent: Sequence[str],
+) -> tuple[tuple[Scored, ...], int, int]:
     verb = verb_of(clause)
-    entries = lexicon.entries(verb)
     cc = clause_context(clause, env, comp, recent)
     gctx = cc.gctx
     states = stats.states or None
@@ -317,10 +338,7 @@ def candidates(
         key = lf.postcondition
         if key not in best or s.score > best[key].score:
             best[key] = s
-    ranked = sorted(best.values(), key=rank_order)
-    if comp.rerank is not None:
-        ranked = comp.rerank(clause, prev_clause, env, ranked, described())
-    return ranked, explored, approximated
+    return tuple(sorted(best.values(), key=rank_order)), explored, approximated
 
 
 @dataclass(frozen=True)
@@ -342,50 +360,6 @@ def recent_objects(actions: Sequence[Action], limit: int) -> tuple[str, ...]:
     return objs[-limit:] if limit > 0 else ()
 
 
-def planner_outcome(sol: Solution) -> dict[str, str]:
-    """One planner answer for the report: its status (``solved``, ``unsolvable``,
-    ``timeout``, ``error``, or ``refuted`` when the simulator rejected the plan) and message."""
-    status = "refuted" if sol.verified is False else sol.status.value
-    return {"status": status, "message": sol.message}
-
-
-def _trace(
-    clause: Clause,
-    chosen: Scored | None,
-    plan: Sequence[Action],
-    calls: int,
-    explored: int,
-    approximated: int,
-    n_cands: int,
-    weights: np.ndarray,
-    known: bool,
-) -> ClauseTrace:
-    extra: dict[str, Any] = {
-        "candidates": n_cands,
-        "approximated": approximated,
-        "verb_known": known,
-    }
-    if chosen is None:
-        return ClauseTrace(str(clause), explored=explored, planner_calls=calls, extra=extra)
-    entry = chosen.form.entry
-    extra.update(
-        score=round(chosen.score, 4),
-        contributions=describe(chosen.feats, weights),
-        entry=str(entry),
-        mapping=dict(chosen.form.mapping),
-    )
-    return ClauseTrace(
-        clause=str(clause),
-        postcondition=format_postcondition(chosen.form.postcondition),
-        source=chosen.source,
-        origin=f"{entry.verb} {entry.origin}".strip() if entry.origin else entry.verb,
-        explored=explored,
-        planner_calls=calls,
-        plan=tuple(str(a) for a in plan),
-        extra=extra,
-    )
-
-
 def infer(
     inp: TextInput,
     lexicon: Lexicon,
@@ -405,7 +379,7 @@ def infer(
         if left is not None and left <= 0:  # the run's time limit: the rest get no actions
             out = {"status": "timeout", "message": "the run's time limit was reached"}
             for st in states:
-                tr = _trace(clause, None, (), 0, 0, 0, 0, weights, known)
+                tr = clause_trace(clause, None, (), 0, 0, 0, 0, weights, known)
                 tr.extra["planner_outcomes"] = [out]
                 nxt.append(replace(st, traces=st.traces + (tr,)))
             states = nxt
@@ -442,7 +416,7 @@ def infer(
                 found += 1
                 acts = tuple(sol.actions)
                 run = comp.simulator.run(st.env, acts)
-                tr = _trace(
+                tr = clause_trace(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known
                 )
                 tr.extra["planner_outcomes"] = list(outcomes)
@@ -460,7 +434,9 @@ def infer(
                     )
                 )
             if not found:  # no satisfiable candidate: no actions, the next clause continues
-                tr = _trace(clause, None, (), calls, explored, approx, len(ranked), weights, known)
+                tr = clause_trace(
+                    clause, None, (), calls, explored, approx, len(ranked), weights, known
+                )
                 tr.extra["planner_outcomes"] = outcomes
                 nxt.append(replace(st, traces=st.traces + (tr,)))
         nxt.sort(key=lambda s: -s.score)

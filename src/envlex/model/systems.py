@@ -45,6 +45,9 @@ class ModelSystem:
     comp: Components
     config: InferenceConfig
     grows: bool = field(init=False)
+    # systems with the same ``share`` read one candidate memo (``comp.candidate_memo``), so
+    # the evaluation runs them in one process
+    share: str | None = None
 
     def __post_init__(self) -> None:
         self.grows = self.config.grow

@@ -1,0 +1,76 @@
+"""A scored candidate of a clause, and what inference records about each clause."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from envlex.model.features import describe
+from envlex.planning.solve import Solution
+from envlex.semantics.logical_form import LogicalForm, format_postcondition
+from envlex.world.action import Action
+from envlex.world.instruction import Clause, ClauseTrace
+
+
+@dataclass(frozen=True)
+class Scored:
+    """A candidate with its source, score and features."""
+
+    form: LogicalForm
+    source: str  # "lexicon" or "search"
+    score: float
+    feats: np.ndarray = field(compare=False, repr=False)
+
+
+def rank_order(c: Scored) -> tuple[float, str]:
+    """The order of ranked candidates: best score first, ties by postcondition text."""
+    return (-c.score, format_postcondition(c.form.postcondition))
+
+
+def planner_outcome(sol: Solution) -> dict[str, str]:
+    """One planner answer for the report: its status (``solved``, ``unsolvable``,
+    ``timeout``, ``error``, or ``refuted`` when the simulator rejected the plan) and message."""
+    status = "refuted" if sol.verified is False else sol.status.value
+    return {"status": status, "message": sol.message}
+
+
+def clause_trace(
+    clause: Clause,
+    chosen: Scored | None,
+    plan: Sequence[Action],
+    calls: int,
+    explored: int,
+    approximated: int,
+    n_cands: int,
+    weights: np.ndarray,
+    known: bool,
+) -> ClauseTrace:
+    """What inference reports about one clause: the chosen candidate (or none), its plan and
+    the search's counts."""
+    extra: dict[str, Any] = {
+        "candidates": n_cands,
+        "approximated": approximated,
+        "verb_known": known,
+    }
+    if chosen is None:
+        return ClauseTrace(str(clause), explored=explored, planner_calls=calls, extra=extra)
+    entry = chosen.form.entry
+    extra.update(
+        score=round(chosen.score, 4),
+        contributions=describe(chosen.feats, weights),
+        entry=str(entry),
+        mapping=dict(chosen.form.mapping),
+    )
+    return ClauseTrace(
+        clause=str(clause),
+        postcondition=format_postcondition(chosen.form.postcondition),
+        source=chosen.source,
+        origin=f"{entry.verb} {entry.origin}".strip() if entry.origin else entry.verb,
+        explored=explored,
+        planner_calls=calls,
+        plan=tuple(str(a) for a in plan),
+        extra=extra,
+    )
