@@ -8,8 +8,8 @@ Work is spread over processes with ``jobs > 1``: systems run in parallel, and th
 system whose lexicon does not grow (``grows`` false) are cut into chunks that run in
 parallel too. A growing system runs its texts in order in one process; growing systems with
 the same ``share`` (a candidate memo, :mod:`envlex.model.candidate_memo`) run one after the
-other in the same process. Results are merged by (row, text position), so what is written
-does not depend on ``jobs``.
+other in the same process (their results arrive together, when the last of them is done).
+Results are merged by (row, text position), so what is written does not depend on ``jobs``.
 """
 
 from __future__ import annotations
