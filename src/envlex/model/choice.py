@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from envlex.model.inference import Scored, rank_order
+from envlex.model.scored import Scored, rank_order
 
 #: Candidates with less probability than this are left out of the expectation (they could
 #: change it by at most this much each, and they make it quadratic in the list's length).

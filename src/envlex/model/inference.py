@@ -93,6 +93,9 @@ class InferenceConfig:
         return cls(**known)
 
 
+#: A clause's candidates before re-ranking: (ranked, explored, approximated, the described
+#: objects when there is a re-ranking to read them, else None).
+Found = tuple[tuple[Scored, ...], int, int, dict[str, str] | None]
 #: Plans a postcondition from an environment (a :class:`~envlex.planning.solve.GoalSolver`).
 GoalSolve = Callable[[Environment, frozenset[Literal]], Solution]
 #: Carries out a chosen logical form from an environment (e.g. realized from its entry's
@@ -154,7 +157,7 @@ class Components:
     execute: FormExecute | None = None
     extra_entries: ExtraEntries | None = None
     rerank: Rerank | None = None
-    candidate_memo: CandidateMemo[tuple[tuple[Scored, ...], int, int]] | None = None
+    candidate_memo: CandidateMemo[Found] | None = None
 
     def __post_init__(self) -> None:
         if self.instantiate is None:
@@ -205,11 +208,12 @@ def candidates(
                             comp, cfg, recent)  # fmt: skip
         if memo is not None:
             memo.put(key, found)
-    kept, explored, approximated = found
+    kept, explored, approximated, described = found
     ranked = list(kept)
     if comp.rerank is not None:
-        cc = clause_context(clause, env, comp, recent)
-        ranked = comp.rerank(clause, prev_clause, env, ranked, described_objects(cc))
+        if described is None:  # kept by a system without a re-ranking
+            described = described_objects(clause_context(clause, env, comp, recent))
+        ranked = comp.rerank(clause, prev_clause, env, ranked, described)
     return ranked, explored, approximated
 
 
@@ -224,7 +228,8 @@ def _candidates(
     comp: Components,
     cfg: InferenceConfig,
     recent: Sequence[str],
-) -> tuple[tuple[Scored, ...], int, int]:
+) -> Found:
+    # the described objects are also what the re-ranking reads: found once, kept with it
     verb = verb_of(clause)
     cc = clause_context(clause, env, comp, recent)
     gctx = cc.gctx
@@ -338,7 +343,8 @@ def _candidates(
         key = lf.postcondition
         if key not in best or s.score > best[key].score:
             best[key] = s
-    return tuple(sorted(best.values(), key=rank_order)), explored, approximated
+    ranked = tuple(sorted(best.values(), key=rank_order))
+    return ranked, explored, approximated, described() if comp.rerank is not None else None
 
 
 @dataclass(frozen=True)

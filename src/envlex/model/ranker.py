@@ -34,7 +34,7 @@ from envlex.model.indicators import (
     indicators,
     rank_context,
 )
-from envlex.model.inference import Scored, rank_order
+from envlex.model.scored import Scored, rank_order
 from envlex.semantics.logical_form import LogicalForm
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause
