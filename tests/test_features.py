@@ -400,3 +400,8 @@ def test_overlap_index_answers_as_a_loop_over_the_postconditions() -> None:
         assert index.expected_jaccard(form, rows) == pytest.approx(
             sum(jac) / len(jac) if jac else 0.0, abs=1e-12
         )
+        # the same keys again under another population reuse their intersections: the same
+        # answer as an index that never saw them
+        other = index.rows(rng.choice([None, "put", "fill"]))
+        fresh = OverlapIndex(sets, verbs, categories)
+        assert index.expected_jaccard(form, other) == fresh.expected_jaccard(form, other)

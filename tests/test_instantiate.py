@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fakes import NameGrounder
 
+from envlex.semantics import domains as domains_mod
 from envlex.semantics import instantiate as inst_mod
 from envlex.semantics.instantiate import anchor_compatibility, instantiate, variable_domains
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, parse_postcondition
@@ -257,7 +258,7 @@ def test_atom_index_answers_as_a_scan_of_every_atom() -> None:
     atoms |= {atom("Near", "Robot", n) for n in names[:3]} | {atom("On", "Mug_1", "Mug_1")}
     atoms |= {atom("state", "Fridge_1", "IsOpen"), atom("In", "Bowl_1", "Fridge_1")}
     env = _env([ObjectInfo(n, G | ON) for n in names if n != "Robot"], *atoms)
-    index = inst_mod._AtomIndex(env)
+    index = domains_mod._AtomIndex(env)
     terms = ["?v0", "?v1", "Table_1", "Robot", "Mug_1"]
     lits = [
         Literal(atom(p, x, y), positive)

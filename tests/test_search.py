@@ -9,6 +9,7 @@ from envlex.semantics.logical_form import LogicalForm, parse_postcondition
 from envlex.semantics.search import (
     PLURAL_LIMIT,
     candidate_literals,
+    canonical_form,
     expand_objects,
     plural,
     referred_objects,
@@ -107,6 +108,17 @@ def test_search_is_deterministic():
     b = search(HEAT, None, ENV, NameGrounder(), lambda f: 0.0, "heat", states=STATES)
     assert a.forms == b.forms and a.explored == b.explored
     assert [str(f) for f in a.forms] == sorted(str(f) for f in a.forms)
+
+
+def test_uncanonical_search_forms_are_the_canonical_ones_numbered_otherwise():
+    # inference keeps the scored forms and numbers only the chosen one
+    a = search(HEAT, None, ENV, NameGrounder(), target_score, "heat", states=STATES)
+    b = search(
+        HEAT, None, ENV, NameGrounder(), target_score, "heat", states=STATES, canonical=False
+    )
+    assert [f.postcondition for f in b.forms] == [f.postcondition for f in a.forms]
+    assert [canonical_form("heat", f.postcondition) for f in b.forms] == a.forms
+    assert all(f.entry.anchoring == () and f.entry.source == "search" for f in b.forms)
 
 
 def test_search_without_referred_objects_is_empty():

@@ -52,7 +52,7 @@ from envlex.model.stats import (
     post_categories,
 )
 from envlex.protocols import Grounder
-from envlex.semantics.logical_form import CONSTANTS, LogicalForm
+from envlex.semantics.logical_form import CONSTANTS, LogicalForm, shared_literal
 from envlex.world.environment import Environment, Literal, category_of
 from envlex.world.instruction import Clause
 
@@ -305,8 +305,8 @@ def _relation_consistency(post: frozenset[Literal], cc: ClauseContext) -> float:
     targets = cc.relation_targets()
     if not targets:
         return 0.0
-    positive = {(lit.atom.pred, lit.atom.args) for lit in post if lit.positive}
-    hits = sum(1 for t in targets if t is not None and t in positive)
+    # a lookup per target in the postcondition, not a set of its positive atoms per form
+    hits = sum(1 for t in targets if t is not None and shared_literal(t[0], t[1], True) in post)
     return hits / len(targets)
 
 

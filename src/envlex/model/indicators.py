@@ -150,10 +150,12 @@ def _shown(lit: Literal, show: Callable[[str], str]) -> str:
     return f"{'+' if lit.positive else '-'}{lit.atom.pred}({','.join(shown)})"
 
 
+@lru_cache(maxsize=1 << 16)  # the candidates of a clause share literals
 def _abstract(lit: Literal) -> str:
     return _shown(lit, lambda a: "x" if is_var(a) else a)
 
 
+@lru_cache(maxsize=1 << 16)
 def _categorical(lit: Literal) -> str:
     return _shown(lit, category_of)
 

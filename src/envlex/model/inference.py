@@ -42,7 +42,7 @@ from envlex.semantics.logical_form import (
     Postcondition,
 )
 from envlex.semantics.plausibility import TRIMMED, trimmed
-from envlex.semantics.search import SearchResult, referred_objects, search
+from envlex.semantics.search import SearchResult, canonical_form, referred_objects, search
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Environment, Literal
 from envlex.world.instruction import Clause, ClauseTrace, TextInput, TextPrediction
@@ -333,6 +333,7 @@ def _candidates(
             ctx=gctx,
             states=states,
             expand=cfg.search_expand and not entries,
+            canonical=False,  # numbered canonically when chosen (infer): most are not
         )
         explored += int(res.explored)
         pool.extend((lf, "search", 0.0) for lf in res.forms)
@@ -420,6 +421,10 @@ def infer(
                 if sol.status != comp.solved or sol.verified is False:
                     continue  # a plan the simulator refutes is no plan
                 found += 1
+                if cand.source == "search":  # the entry it becomes, as the search numbers it
+                    cand = replace(
+                        cand, form=canonical_form(cand.form.entry.verb, cand.form.postcondition)
+                    )
                 acts = tuple(sol.actions)
                 run = comp.simulator.run(st.env, acts)
                 tr = clause_trace(

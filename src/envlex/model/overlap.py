@@ -57,6 +57,7 @@ class OverlapIndex:
             self._mentions[self._cat_column[c], ix] = True
         self._all = np.arange(self.n, dtype=np.int64)
         self._rows: dict[tuple[str | None, frozenset[str] | None], np.ndarray] = {}
+        self._last: tuple[frozenset[str], np.ndarray] | None = None
 
     def rows(self, verb: str | None = None, categories: frozenset[str] | None = None) -> np.ndarray:
         """Indices of the postconditions of ``verb`` (all when ``None``) that mention one of
@@ -70,9 +71,25 @@ class OverlapIndex:
         if categories is not None:
             cols = [self._cat_column[c] for c in sorted(categories) if c in self._cat_column]
             hit = np.flatnonzero(self._mentions[cols].any(axis=0)) if cols else self._all[:0]
-            rows = np.intersect1d(rows, hit.astype(np.int64, copy=False), assume_unique=True)
+            hit = hit.astype(np.int64, copy=False)
+            # every postcondition (verb None): the sorted hits are the intersection already
+            rows = hit if verb is None else np.intersect1d(rows, hit, assume_unique=True)
         self._rows[key] = rows
         return rows
+
+    def _intersections(self, keys: frozenset[str]) -> np.ndarray:
+        # |keys ∩ S| for every postcondition S; the last keys' vector is kept, since a form's
+        # features ask for the same keys under two populations (all verbs, then its verb)
+        last = self._last
+        if last is not None and last[0] == keys:
+            return last[1]
+        inter = np.zeros(self.n)
+        for k in keys:
+            ix = self._inv.get(k)
+            if ix is not None:
+                inter[ix] += 1.0
+        self._last = (keys, inter)
+        return inter
 
     def expected_jaccard(self, keys: frozenset[str], rows: np.ndarray) -> float:
         """Mean Jaccard index of ``keys`` with the key sets at ``rows`` (0 without rows)."""
@@ -80,12 +97,7 @@ class OverlapIndex:
             return 0.0
         if keys and not any(k in self._inv for k in keys):
             return 0.0  # no intersection: every Jaccard is 0 (the sum below would be 0.0 too)
-        inter = np.zeros(self.n)
-        for k in keys:
-            ix = self._inv.get(k)
-            if ix is not None:
-                inter[ix] += 1.0
-        i = inter[rows]
+        i = self._intersections(keys)[rows]
         union = len(keys) + self.sizes[rows] - i
         if keys:  # then every union holds a key: no empty one to call 1 (both sets empty)
             jac = i / union

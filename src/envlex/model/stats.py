@@ -87,7 +87,34 @@ def concrete_pair_key(a: Literal, b: Literal) -> str:
 @lru_cache(maxsize=1 << 18)
 def abstract_pair_key(a: Literal, b: Literal) -> str:
     """Two literals over shared variables, canonical in order: ``(On ?0 ?1) & (In ?1 ?2)``."""
-    return min(_abstract_args((a, b)), _abstract_args((b, a)))
+    # The key is a function of the pair's shape (predicates, signs, state names, constants
+    # and which object arguments are equal): made once per shape (a few hundred).
+    seen: dict[str, int] = {}
+    shape = (_shape(a, seen), _shape(b, seen))
+    found = _PAIR_SHAPES.get(shape)
+    if found is None:
+        found = _PAIR_SHAPES[shape] = min(_abstract_args((a, b)), _abstract_args((b, a)))
+    return found
+
+
+_PAIR_SHAPES: dict[tuple[tuple[object, ...], tuple[object, ...]], str] = {}
+
+
+def _shape(lit: Literal, seen: dict[str, int]) -> tuple[object, ...]:
+    # a literal with each object argument but a constant replaced by the number of its first
+    # occurrence in the pair (what _abstract_args's numbering depends on)
+    args = lit.atom.args
+    n = 1 if lit.atom.pred == "state" else len(args)
+    out: list[object] = [lit.atom.pred, lit.positive]
+    for i, x in enumerate(args):
+        if i >= n or x in CONSTANTS:
+            out.append(x)
+        else:
+            k = seen.get(x)
+            if k is None:
+                k = seen[x] = len(seen)
+            out.append(k)
+    return tuple(out)
 
 
 def _pairs(
@@ -174,9 +201,7 @@ class FeatureStats:
         default=None, init=False, repr=False, compare=False
     )
     # overlap estimates and whatever :meth:`remember` is asked to keep
-    _memo: dict[Hashable, Any] = field(
-        default_factory=dict, init=False, repr=False, compare=False
-    )
+    _memo: dict[Hashable, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
     _near: dict[str, tuple[tuple[str, float], ...]] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )

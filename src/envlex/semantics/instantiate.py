@@ -32,11 +32,11 @@ import itertools
 from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 from envlex.language.grounding import GroundingContext
 from envlex.protocols import Grounder
+from envlex.semantics.domains import anchor_compatibility, variable_domains
 from envlex.semantics.logical_form import (
     LexicalEntry,
     LogicalForm,
@@ -46,13 +46,10 @@ from envlex.semantics.logical_form import (
 )
 from envlex.semantics.plausibility import (
     StateTable,
-    can_have_state,
+    consistent_literals,
     literal_plausible,
-    physically_plausible,
-    placeable_in,
-    reachable,
 )
-from envlex.world.environment import ROBOT, Environment, Literal, category_of
+from envlex.world.environment import Environment, Literal
 from envlex.world.instruction import Clause
 
 #: Module-level counters: ``calls``, ``approximated``, ``explored``, ``empty`` (no valid mapping).
@@ -71,154 +68,6 @@ def reset_stats() -> None:
 def approximation_rate() -> float:
     """The share of :func:`instantiate` calls since the last reset that used the approximation."""
     return STATS["approximated"] / STATS["calls"] if STATS["calls"] else 0.0
-
-
-# --------------------------------------------------------------------------- domains
-
-
-def _variable_literals(entry: LexicalEntry) -> dict[str, list[Literal]]:
-    out: dict[str, list[Literal]] = {v: [] for v in entry.variables}
-    for lit in entry.body:
-        for x in lit.atom.objects:
-            if x in out:
-                out[x].append(lit)
-    return out
-
-
-def _fits_unary(
-    var: str, obj: str, lits: Sequence[Literal], env: Environment, states: StateTable | None
-) -> bool:
-    # Check each literal with only this variable bound: other variables are unknown, so only
-    # the argument positions this variable fills are judged.
-    for lit in lits:
-        a = lit.atom
-        if a.pred == "state":
-            if not can_have_state(obj, a.args[1], env, states):
-                return False
-            continue
-        i = a.args.index(var)
-        if a.pred in ("Near", "Grasping"):
-            if i == 0 or not reachable(obj, env):
-                return False
-            if a.pred == "Grasping" and not env.has(obj, "IsGraspable"):
-                return False
-        elif a.pred in ("On", "In"):
-            if i == 0 and not env.has(obj, "IsGraspable"):
-                return False
-            if i == 1 and not (
-                env.has(obj, "IsPlaceableOn") if a.pred == "On" else placeable_in(obj, env)
-            ):
-                return False
-    return True
-
-
-class _AtomIndex:
-    """Which values a variable can take in a true atom of ``env`` matching a literal.
-
-    For a literal and one of its variables: the values of the atoms of the literal's
-    predicate at the variable's positions, among those that agree with the literal's constants
-    (its other variables are free). Built once per pattern, so asking for every object of a
-    home costs one pass over the atoms instead of one per object (a home with 1,000 boxes on
-    the counter made the scan quadratic)."""
-
-    def __init__(self, env: Environment) -> None:
-        self._by_pred: dict[str, list[tuple[str, ...]]] = {}
-        for a in env.atoms:
-            self._by_pred.setdefault(a.pred, []).append(a.args)
-        self._found: dict[tuple[object, ...], set[tuple[str, ...]]] = {}
-        self._per_literal: dict[tuple[Literal, str], tuple[int, set[tuple[str, ...]]]] = {}
-
-    def matches(self, lit: Literal, var: str, obj: str) -> bool:
-        """Whether ``lit`` with ``var`` := ``obj`` can be a true atom (other variables free)."""
-        found = self._per_literal.get((lit, var))
-        if found is None:
-            found = self._per_literal[(lit, var)] = self._values(lit, var)
-        n, values = found
-        return (obj,) * n in values
-
-    def _values(self, lit: Literal, var: str) -> tuple[int, set[tuple[str, ...]]]:
-        args = lit.atom.args
-        at = tuple(i for i, x in enumerate(args) if x == var)
-        fixed = tuple((i, x) for i, x in enumerate(args) if x != var and not x.startswith("?"))
-        key = (lit.atom.pred, len(args), at, fixed)
-        values = self._found.get(key)
-        if values is None:
-            values = self._found[key] = {
-                tuple(t[i] for i in at)
-                for t in self._by_pred.get(lit.atom.pred, ())
-                if len(t) == len(args) and all(t[i] == x for i, x in fixed)
-            }
-        return len(at), values
-
-
-@lru_cache(maxsize=64)
-def _atom_index(env: Environment) -> _AtomIndex:
-    # one per environment: the entries of a clause (and the clauses of a text that leave the
-    # world as it was) ask about the same atoms
-    return _AtomIndex(env)
-
-
-def _informative(var: str, obj: str, lits: Sequence[Literal], atoms: _AtomIndex) -> bool:
-    """Whether some literal of ``var`` could change ``env`` with ``var`` := ``obj``.
-
-    A negated literal changes something only if its atom can be true now; a positive literal
-    over ``var`` and constants only, only if its atom is false now. (A positive literal with
-    another variable is assumed informative: that depends on the other variable.)
-    """
-    for lit in lits:
-        others = [x for x in lit.atom.args if x.startswith("?") and x != var]
-        if lit.positive:
-            if others:
-                return True
-            if not atoms.matches(lit, var, obj):
-                return True
-        elif atoms.matches(lit, var, obj):
-            return True
-    return False
-
-
-def variable_domains(
-    entry: LexicalEntry, env: Environment, states: StateTable | None = None, *, top_k: int = 4
-) -> dict[str, list[str]]:
-    """For every variable, the objects of ``env`` (not the robot) that fit it, by name.
-
-    An object fits when its affordances suit the variable's roles (:func:`literal_plausible`
-    judged on the variable's positions) and, if any object does, when some literal of the
-    variable would then change the environment (a literal that already holds says nothing,
-    so a variable seen only in such literals would be set arbitrarily). When no object is
-    informative the ``top_k`` most compatible with the anchor are kept.
-    """
-    by_var = _variable_literals(entry)
-    objs = [n for n in env.names if n != ROBOT]
-    atoms = _atom_index(env)
-    anchor = entry.anchor
-    out = {}
-    for v, lits in by_var.items():
-        fit = [o for o in objs if _fits_unary(v, o, lits, env, states)]
-        useful = [o for o in fit if _informative(v, o, lits, atoms)]
-        if not useful:
-            anc = anchor.get(v)
-            ranked = sorted(fit, key=lambda o: (-anchor_compatibility(o, anc, env), o))
-            useful = sorted(ranked[: max(1, top_k)])
-        out[v] = useful
-    return out
-
-
-def anchor_compatibility(obj: str, anchor: str | None, env: Environment) -> float:
-    """How well ``obj`` matches the anchored object ξ(v): 3 same name, 2 same category,
-    1 same affordances as the anchor's category in ``env`` (when present), else 0."""
-    if anchor is None:
-        return 0.0
-    if obj == anchor:
-        return 3.0
-    cat = category_of(anchor)
-    if category_of(obj) == cat:
-        return 2.0
-    same_cat = env.by_category.get(cat)
-    info = env.by_name.get(obj)
-    if same_cat and info is not None and info.affordances == same_cat[0].affordances:
-        return 1.0
-    return 0.0
 
 
 class _RhoTable:
@@ -367,6 +216,12 @@ def _valid_mappings(
         plans.append((a.pred, a.args, lit.positive, slots, used, {}))
     out: list[Mapped] = []
     seen: set[Postcondition] = set()
+    # Every literal judged plausible, physically_plausible asks only whether two literals
+    # clash (one object on two things, held and put, an atom and its negation): with an
+    # injective mapping to objects other than the robot, two arguments are equal exactly
+    # when they are in the body, so the answer is the body's, for every mapping.
+    if not consistent_literals(entry.body):
+        return out
     for objs in itertools.product(*(domains[v] for v in variables)):
         if len(set(objs)) != len(objs):
             continue
@@ -388,10 +243,11 @@ def _valid_mappings(
         if not plausible or noop:
             continue
         post = frozenset(lits)
-        if post in seen or not physically_plausible(post, env, states, memo):
+        if post in seen:
             continue
         seen.add(post)
-        out.append((tuple(sorted(zip(variables, objs, strict=True))), post))
+        # the variables are sorted (objects_of): the items are sorted already
+        out.append((tuple(zip(variables, objs, strict=True)), post))
     return out
 
 

@@ -264,6 +264,17 @@ class LogicalForm:
 
 def format_postcondition(lits: Iterable[Literal]) -> str:
     """``(On Kettle Sink) & !(Grasping Robot Kettle)``, literals sorted; ``true`` if empty."""
+    if isinstance(lits, frozenset):  # a postcondition: ranking formats each one many times
+        return _formatted(lits)
+    return _format(lits)
+
+
+@lru_cache(maxsize=1 << 16)
+def _formatted(post: frozenset[Literal]) -> str:
+    return _format(post)
+
+
+def _format(lits: Iterable[Literal]) -> str:
     ordered = sorted(lits, key=lambda lit: (not lit.positive, lit.atom))
     return " & ".join(str(lit) for lit in ordered) or "true"
 

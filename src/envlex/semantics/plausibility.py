@@ -10,6 +10,7 @@ borrowed forms, and the trimmed lexicon forms of ``[model] lexicon_trim``).
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+from functools import lru_cache
 
 from envlex.semantics.logical_form import LogicalForm, Postcondition
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
@@ -87,10 +88,6 @@ def physically_plausible(
     judges the same literals in many mappings).
     """
     post = frozenset(post)
-    supports: dict[str, str] = {}
-    held: set[str] = set()
-    positive: set[Atom] = set()
-    negative: set[Atom] = set()
     for lit in post:
         good = memo.get(lit) if memo is not None else None
         if good is None:
@@ -99,6 +96,19 @@ def physically_plausible(
                 memo[lit] = good
         if not good:
             return False
+    return consistent_literals(post)
+
+
+@lru_cache(maxsize=1 << 14)
+def consistent_literals(post: frozenset[Literal]) -> bool:
+    """The part of :func:`physically_plausible` about pairs of literals: no object on or in
+    two things, none both held and put somewhere, no atom with its negation (a function of
+    which arguments are equal, so an entry body answers for each injective grounding)."""
+    supports: dict[str, str] = {}
+    held: set[str] = set()
+    positive: set[Atom] = set()
+    negative: set[Atom] = set()
+    for lit in post:
         a = lit.atom
         if lit.positive:
             positive.add(a)

@@ -183,6 +183,7 @@ def search(
     max_candidates: int = 2000,
     max_atoms: int | None = 4,
     expand: bool = False,
+    canonical: bool = True,
 ) -> SearchResult:
     """Section 7's search: the ``beam`` best forms found for ``clause`` in ``env``, best first.
 
@@ -190,7 +191,9 @@ def search(
     a category to its state names (see :func:`envlex.semantics.lexicon.state_catalog`);
     ``max_rounds`` caps the conjunction rounds, ``max_candidates`` the conjunctions scored in
     one round (pairs with the best frontier forms first) and ``max_atoms`` their size
-    (``None``: no cap); ``expand`` widens the referred objects (:func:`expand_objects`).
+    (``None``: no cap); ``expand`` widens the referred objects (:func:`expand_objects`);
+    ``canonical=False`` returns the scored forms, whose variables are not numbered canonically
+    (:func:`canonical_form` numbers them; the postconditions and φ are the same).
     The caps keep a clause's search well under a second with the model's
     features; without them a clause naming five objects can score ten thousand forms.
     """
@@ -237,11 +240,18 @@ def search(
         if round_best <= best:
             break
         best = round_best
-    forms = [
-        LogicalForm.from_postcondition(verb, p, anchored=False, source="search")
-        for p in _rank(pool)[:beam]
-    ]
+    ranked = _rank(pool)[:beam]
+    if canonical:
+        forms = [canonical_form(verb, p) for p in ranked]
+    else:  # the scored forms: the caller numbers the variables of those it keeps
+        forms = [pool[p][2] for p in ranked]
     return SearchResult(forms, explored, rounds, objects)
+
+
+def canonical_form(verb: str, post: Postcondition) -> LogicalForm:
+    """The search's form of ``post`` with its variables numbered canonically (the numbering of
+    a scored form, :func:`_quick_form`, is another: same postcondition, anchoring and φ)."""
+    return LogicalForm.from_postcondition(verb, post, anchored=False, source="search")
 
 
 def _quick_form(verb: str, post: Postcondition) -> LogicalForm:
