@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -68,3 +69,26 @@ def test_injected_simulator_and_bad_input(demo_model_file: Path) -> None:
         Pipeline.from_config(planner="no-such-planner")
     with pytest.raises(InputError, match="shaping"):
         Pipeline.from_config({**load_config(), "planning": {"shaping": ["teleport"]}})
+
+
+def test_the_report_shows_what_each_description_was_grounded_to(demo_model_file: Path) -> None:
+    # the model's argmax ρ per description, in the clause's environment; a description that
+    # no object of the home matches says so instead of naming an object
+    from envlex.pipeline.report import format_report
+
+    pipe = Pipeline.from_config(model=demo_model_file)
+    env = read_environment_file(ENV_FILE)
+    rep = pipe.run(TEXT, env)
+    take = rep.clauses[0]
+    grounding = take.trace.extra["grounding"]
+    assert len(grounding) == len(take.clause.descriptions)
+    mug = [d.text for d in take.clause.descriptions].index("mug")
+    assert grounding[mug] is not None and grounding[mug].startswith("Mug")
+    text = format_report(rep)
+    assert f"mug -> {grounding[mug]}" in text
+    it = rep.clauses[1].trace.extra["grounding"][0]  # "it": what the first clause handled
+    assert it is not None and any(it in step.split() for step in take.trace.plan)
+    # the same line for a clause whose description matches nothing here
+    none = replace(take.trace, extra={**take.trace.extra, "grounding": [None] * len(grounding)})
+    bare = replace(rep, clauses=(replace(take, trace=none),))
+    assert "mug -> (no object matches)" in format_report(bare)

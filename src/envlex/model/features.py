@@ -181,6 +181,17 @@ class ClauseContext:
         return self._best[d]
 
 
+def described_objects(cc: ClauseContext) -> dict[str, str]:
+    """Object → ``"d<k>"`` for the best object of each description k of the clause (argmax
+    ρ; the first description wins an object two of them name)."""
+    out: dict[str, str] = {}
+    for d in range(len(cc.clause.descriptions)):
+        best = cc.best(d)
+        if best is not None and best not in out:
+            out[best] = f"d{d}"
+    return out
+
+
 def _mean(xs: Sequence[float]) -> float:
     # fsum: exact, so the mean does not depend on the order of a set the values came from
     return math.fsum(xs) / len(xs) if xs else 0.0

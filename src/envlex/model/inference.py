@@ -29,7 +29,13 @@ from envlex.errors import InputError
 from envlex.language.grounding import GroundingContext
 from envlex.language.lexical import verb_key
 from envlex.model.candidate_memo import CandidateMemo, Ident
-from envlex.model.features import ClauseContext, env_mask, features, reanchored
+from envlex.model.features import (
+    ClauseContext,
+    described_objects,
+    env_mask,
+    features,
+    reanchored,
+)
 from envlex.model.scored import Scored, clause_trace, planner_outcome, rank_order
 from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
@@ -94,8 +100,8 @@ class InferenceConfig:
 
 
 #: A clause's candidates before re-ranking: (ranked, explored, approximated, the described
-#: objects when there is a re-ranking to read them, else None).
-Found = tuple[tuple[Scored, ...], int, int, dict[str, str] | None]
+#: objects when there is a re-ranking to read them, else None, each description's object).
+Found = tuple[tuple[Scored, ...], int, int, dict[str, str] | None, tuple[str | None, ...]]
 #: Plans a postcondition from an environment (a :class:`~envlex.planning.solve.GoalSolver`).
 GoalSolve = Callable[[Environment, frozenset[Literal]], Solution]
 #: Carries out a chosen logical form from an environment (e.g. realized from its entry's
@@ -110,17 +116,6 @@ ExtraEntries = Callable[[Clause], Sequence[tuple[LexicalEntry, float]]]
 Rerank = Callable[
     [Clause, Clause | None, Environment, list[Scored], Mapping[str, str]], list[Scored]
 ]
-
-
-def described_objects(cc: ClauseContext) -> dict[str, str]:
-    """Object → ``"d<k>"`` for the best object of each description k of the clause (argmax
-    ρ; the first description wins an object two of them name)."""
-    out: dict[str, str] = {}
-    for d in range(len(cc.clause.descriptions)):
-        best = cc.best(d)
-        if best is not None and best not in out:
-            out[best] = f"d{d}"
-    return out
 
 
 def clause_context(
@@ -187,9 +182,31 @@ def candidates(
     cfg: InferenceConfig,
     recent: Sequence[str] = (),
 ) -> tuple[list[Scored], int, int]:
-    """Ranked, de-duplicated candidates of one clause: ``(ranked, explored, approximated)``.
+    """Ranked, de-duplicated candidates of one clause: ``(ranked, explored, approximated)``
+    (:func:`grounded_candidates` without the grounding).
 
     ``recent`` lists the objects touched by the actions so far, oldest first (for anaphora).
+    """
+    ranked, explored, approximated, _ = grounded_candidates(
+        clause, prev_clause, env, prev_form, lexicon, stats, weights, comp, cfg, recent
+    )
+    return ranked, explored, approximated
+
+
+def grounded_candidates(
+    clause: Clause,
+    prev_clause: Clause | None,
+    env: Environment,
+    prev_form: LogicalForm | None,
+    lexicon: Lexicon,
+    stats: FeatureStats,
+    weights: np.ndarray,
+    comp: Components,
+    cfg: InferenceConfig,
+    recent: Sequence[str] = (),
+) -> tuple[list[Scored], int, int, tuple[str | None, ...]]:
+    """:func:`candidates`, and each description's object (argmax ρ; None when no object has
+    any evidence), which the clause's trace reports.
 
     Candidates with the same ground postcondition merge (the higher score is kept).
     ``comp.candidate_memo`` (shared by systems of one model) keeps them before ``comp.rerank``.
@@ -208,13 +225,13 @@ def candidates(
                             comp, cfg, recent)  # fmt: skip
         if memo is not None:
             memo.put(key, found)
-    kept, explored, approximated, described = found
+    kept, explored, approximated, described, grounding = found
     ranked = list(kept)
     if comp.rerank is not None:
         if described is None:  # kept by a system without a re-ranking
             described = described_objects(clause_context(clause, env, comp, recent))
         ranked = comp.rerank(clause, prev_clause, env, ranked, described)
-    return ranked, explored, approximated
+    return ranked, explored, approximated, grounding
 
 
 def _candidates(
@@ -345,7 +362,8 @@ def _candidates(
         if key not in best or s.score > best[key].score:
             best[key] = s
     ranked = tuple(sorted(best.values(), key=rank_order))
-    return ranked, explored, approximated, described() if comp.rerank is not None else None
+    grounding = tuple(cc.best(d) for d in range(len(clause.descriptions)))
+    return ranked, explored, approximated, described() if comp.rerank else None, grounding
 
 
 @dataclass(frozen=True)
@@ -393,7 +411,7 @@ def infer(
             prev_clause = clause
             continue
         for st in states:
-            ranked, explored, approx = candidates(
+            ranked, explored, approx, grounding = grounded_candidates(
                 clause,
                 prev_clause,
                 st.env,
@@ -431,6 +449,7 @@ def infer(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known
                 )
                 tr.extra["planner_outcomes"] = list(outcomes)
+                tr.extra["grounding"] = list(grounding)
                 if comp.execute is not None and sol.message:
                     tr.extra["how"] = sol.message  # e.g. "actions realized from training ..."
                 nxt.append(
@@ -449,6 +468,7 @@ def infer(
                     clause, None, (), calls, explored, approx, len(ranked), weights, known
                 )
                 tr.extra["planner_outcomes"] = outcomes
+                tr.extra["grounding"] = list(grounding)
                 nxt.append(replace(st, traces=st.traces + (tr,)))
         nxt.sort(key=lambda s: -s.score)
         states = nxt[:beam]

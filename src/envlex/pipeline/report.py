@@ -7,7 +7,7 @@ same JSON object is what every other front end (the demo, a server) hands out.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -237,12 +237,16 @@ def report_json(rep: RunReport) -> dict[str, Any]:
     }
 
 
-def _desc_line(cl: Clause) -> str:
+def _desc_line(cl: Clause, grounding: Sequence[str | None] | None = None) -> str:
+    # with the model's grounding (argmax ρ per description, in the clause's environment), so
+    # that a description no object of the home matches shows as such
     parts = []
-    for d in cl.descriptions:
+    for k, d in enumerate(cl.descriptions):
         extra = " (anaphor)" if d.anaphor else ""
         if d.relative:
             extra += f" [that {d.relative}]"
+        if grounding is not None and k < len(grounding):
+            extra += f" -> {grounding[k] or '(no object matches)'}"
         parts.append(f"{d.text}{extra}")
     return "; ".join(parts) or "(none)"
 
@@ -273,7 +277,7 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
             f"clause {c.index + 1}: {verb}({', '.join(d.text for d in cl.descriptions)})"
             + (f'   "{printable(cl.sentence.strip())}"' if cl.sentence.strip() else "")
         )
-        lines.append(f"  descriptions: {_desc_line(cl)}")
+        lines.append(f"  descriptions: {_desc_line(cl, tr.extra.get('grounding'))}")
         if cl.relations:
             lines.append(f"  relations:    {_rel_line(cl)}")
         cond = _condition_json(cl.condition)
