@@ -363,7 +363,8 @@ def _candidates(
             best[key] = s
     ranked = tuple(sorted(best.values(), key=rank_order))
     grounding = tuple(cc.best(d) for d in range(len(clause.descriptions)))
-    return ranked, explored, approximated, described() if comp.rerank else None, grounding
+    kept_described = described() if comp.rerank is not None else None
+    return ranked, explored, approximated, kept_described, grounding
 
 
 @dataclass(frozen=True)
