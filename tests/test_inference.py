@@ -139,7 +139,7 @@ def test_lexicon_trim_adds_each_form_cut_to_the_described_objects() -> None:
     w = weights(obj_precision=1.0, anchor_similarity=1.0)
 
     def ranked(cfg: InferenceConfig) -> dict[str, set[str]]:
-        out, _, _ = candidates(PUT, None, kitchen(), None, lex, FeatureStats(), w, comp, cfg)
+        out, *_ = candidates(PUT, None, kitchen(), None, lex, FeatureStats(), w, comp, cfg)
         by: dict[str, set[str]] = {}
         for c in out:
             by.setdefault(c.source, set()).add(format_postcondition(c.form.postcondition))
@@ -285,7 +285,7 @@ def test_a_candidate_memo_gives_what_computing_gives() -> None:
     def run(env: Environment, **kw):  # noqa: ANN202
         comp = Components(grounder, planner, planner.sim, solve=planner.solve,
                           grounding_context=FakeContext, **kw)  # fmt: skip
-        ranked, explored, _ = candidates(take, None, env, None, Lexicon(), STATS, w, comp, cfg)
+        ranked, explored, *_ = candidates(take, None, env, None, Lexicon(), STATS, w, comp, cfg)
         return [(format_postcondition(c.form.postcondition), c.score) for c in ranked], explored
 
     STATS = FeatureStats()

@@ -151,7 +151,7 @@ def predict_case(
     cfg: InferenceConfig,
 ) -> Outcome:
     """Rank the clause's candidates, plan the first satisfiable one and score it."""
-    ranked, _, _ = candidates(
+    ranked, *_ = candidates(
         case.clause,
         case.prev_clause,
         case.before,

@@ -110,7 +110,7 @@ def clause_diagnostics(
         tr = pred.trace[i] if i < len(pred.trace) else None
         if actions and gold:
             recent = recent_objects(ex.demo.actions[: cc.start], system.config.recent)
-            ranked, _, _ = candidates(
+            ranked, *_ = candidates(
                 cc.clause,
                 prev_clause,
                 before,

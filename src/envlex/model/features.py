@@ -184,9 +184,18 @@ class ClauseContext:
 def described_objects(cc: ClauseContext) -> dict[str, str]:
     """Object → ``"d<k>"`` for the best object of each description k of the clause (argmax
     ρ; the first description wins an object two of them name)."""
+    return objects_described(grounding(cc))
+
+
+def grounding(cc: ClauseContext) -> tuple[str | None, ...]:
+    """Each description's best object (argmax ρ), None when no object has any evidence."""
+    return tuple(cc.best(d) for d in range(len(cc.clause.descriptions)))
+
+
+def objects_described(ground: Sequence[str | None]) -> dict[str, str]:
+    """:func:`described_objects` from a clause's :func:`grounding`."""
     out: dict[str, str] = {}
-    for d in range(len(cc.clause.descriptions)):
-        best = cc.best(d)
+    for d, best in enumerate(ground):
         if best is not None and best not in out:
             out[best] = f"d{d}"
     return out

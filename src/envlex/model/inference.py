@@ -34,6 +34,8 @@ from envlex.model.features import (
     described_objects,
     env_mask,
     features,
+    grounding,
+    objects_described,
     reanchored,
 )
 from envlex.model.scored import Scored, clause_trace, planner_outcome, rank_order
@@ -99,9 +101,9 @@ class InferenceConfig:
         return cls(**known)
 
 
-#: A clause's candidates before re-ranking: (ranked, explored, approximated, the described
-#: objects when there is a re-ranking to read them, else None, each description's object).
-Found = tuple[tuple[Scored, ...], int, int, dict[str, str] | None, tuple[str | None, ...]]
+#: A clause's candidates before re-ranking: (ranked, explored, approximated, each
+#: description's object).
+Found = tuple[tuple[Scored, ...], int, int, tuple[str | None, ...]]
 #: Plans a postcondition from an environment (a :class:`~envlex.planning.solve.GoalSolver`).
 GoalSolve = Callable[[Environment, frozenset[Literal]], Solution]
 #: Carries out a chosen logical form from an environment (e.g. realized from its entry's
@@ -181,32 +183,12 @@ def candidates(
     comp: Components,
     cfg: InferenceConfig,
     recent: Sequence[str] = (),
-) -> tuple[list[Scored], int, int]:
-    """Ranked, de-duplicated candidates of one clause: ``(ranked, explored, approximated)``
-    (:func:`grounded_candidates` without the grounding).
+) -> tuple[list[Scored], int, int, tuple[str | None, ...]]:
+    """Ranked, de-duplicated candidates of one clause: ``(ranked, explored, approximated,
+    grounding)``, the last each description's object (argmax ρ; None when no object has any
+    evidence), which the clause's trace reports.
 
     ``recent`` lists the objects touched by the actions so far, oldest first (for anaphora).
-    """
-    ranked, explored, approximated, _ = grounded_candidates(
-        clause, prev_clause, env, prev_form, lexicon, stats, weights, comp, cfg, recent
-    )
-    return ranked, explored, approximated
-
-
-def grounded_candidates(
-    clause: Clause,
-    prev_clause: Clause | None,
-    env: Environment,
-    prev_form: LogicalForm | None,
-    lexicon: Lexicon,
-    stats: FeatureStats,
-    weights: np.ndarray,
-    comp: Components,
-    cfg: InferenceConfig,
-    recent: Sequence[str] = (),
-) -> tuple[list[Scored], int, int, tuple[str | None, ...]]:
-    """:func:`candidates`, and each description's object (argmax ρ; None when no object has
-    any evidence), which the clause's trace reports.
 
     Candidates with the same ground postcondition merge (the higher score is kept).
     ``comp.candidate_memo`` (shared by systems of one model) keeps them before ``comp.rerank``.
@@ -225,13 +207,11 @@ def grounded_candidates(
                             comp, cfg, recent)  # fmt: skip
         if memo is not None:
             memo.put(key, found)
-    kept, explored, approximated, described, grounding = found
+    kept, explored, approximated, ground = found
     ranked = list(kept)
     if comp.rerank is not None:
-        if described is None:  # kept by a system without a re-ranking
-            described = described_objects(clause_context(clause, env, comp, recent))
-        ranked = comp.rerank(clause, prev_clause, env, ranked, described)
-    return ranked, explored, approximated, grounding
+        ranked = comp.rerank(clause, prev_clause, env, ranked, objects_described(ground))
+    return ranked, explored, approximated, ground
 
 
 def _candidates(
@@ -246,7 +226,6 @@ def _candidates(
     cfg: InferenceConfig,
     recent: Sequence[str],
 ) -> Found:
-    # the described objects are also what the re-ranking reads: found once, kept with it
     verb = verb_of(clause)
     cc = clause_context(clause, env, comp, recent)
     gctx = cc.gctx
@@ -362,9 +341,7 @@ def _candidates(
         if key not in best or s.score > best[key].score:
             best[key] = s
     ranked = tuple(sorted(best.values(), key=rank_order))
-    grounding = tuple(cc.best(d) for d in range(len(clause.descriptions)))
-    kept_described = described() if comp.rerank is not None else None
-    return ranked, explored, approximated, kept_described, grounding
+    return ranked, explored, approximated, grounding(cc)
 
 
 @dataclass(frozen=True)
@@ -412,7 +389,7 @@ def infer(
             prev_clause = clause
             continue
         for st in states:
-            ranked, explored, approx, grounding = grounded_candidates(
+            ranked, explored, approx, ground = candidates(
                 clause,
                 prev_clause,
                 st.env,
@@ -450,7 +427,7 @@ def infer(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known
                 )
                 tr.extra["planner_outcomes"] = list(outcomes)
-                tr.extra["grounding"] = list(grounding)
+                tr.extra["grounding"] = list(ground)
                 if comp.execute is not None and sol.message:
                     tr.extra["how"] = sol.message  # e.g. "actions realized from training ..."
                 nxt.append(
@@ -469,7 +446,7 @@ def infer(
                     clause, None, (), calls, explored, approx, len(ranked), weights, known
                 )
                 tr.extra["planner_outcomes"] = outcomes
-                tr.extra["grounding"] = list(grounding)
+                tr.extra["grounding"] = list(ground)
                 nxt.append(replace(st, traces=st.traces + (tr,)))
         nxt.sort(key=lambda s: -s.score)
         states = nxt[:beam]

@@ -29,14 +29,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from envlex.model.features import FeatureStats
+from envlex.model.features import FeatureStats, objects_described
 from envlex.model.indicators import ANY_VERB, indicators, rank_context
 from envlex.model.inference import (
     Components,
     InferenceConfig,
     candidates,
-    clause_context,
-    described_objects,
     recent_objects,
 )
 from envlex.model.ranker import RankItem, SparseRanker, fit, item_score, top1_quality
@@ -107,7 +105,7 @@ def _text_lists(task: tuple[int, int]) -> list[VerbList]:
             lexicon, stats, comp = _without(g, verb)
         prev = seq[i - 1] if i else None
         recent = recent_objects(ex.demo.actions[: ex.clauses[t.clause_index].start], cfg.recent)
-        ranked, _, _ = candidates(
+        ranked, _, _, ground = candidates(
             t.clause,
             prev.clause if prev else None,
             t.before,
@@ -119,7 +117,7 @@ def _text_lists(task: tuple[int, int]) -> list[VerbList]:
             cfg,
             recent,
         )
-        described = described_objects(clause_context(t.clause, t.before, comp, recent))
+        described = objects_described(ground)
         derived = bool(_LISTS.get("derived", False))
         ctx = rank_context(
             t.clause, prev.clause if prev else None, t.before.atoms, described, derived

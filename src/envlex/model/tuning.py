@@ -209,7 +209,7 @@ def _clause_instance(
     t = seq[i]
     prev_gold = golds[i - 1] if i else None
     prev_clause = seq[i - 1].clause if i else None
-    ranked, _, _ = candidates(
+    ranked, *_ = candidates(
         t.clause,
         prev_clause,
         t.before,
