@@ -128,6 +128,68 @@ def test_if_node_has_two_successors_and_is_reduced_on_the_environment() -> None:
     assert reduce_graph(g)[0].condition == c
 
 
+def test_deferred_branches_guard_their_clauses_and_anaphors_take_the_subject() -> None:
+    # decided where the clauses are reached (envlex run), not on the start environment
+    text = "If the tv is on, turn it off and dry it. Bring the remote"
+    out = parse(text, tv_env(False), defer=True)
+    assert verbs(out) == ["turn", "dry", "bring"]
+    cond = out[0].condition
+    assert cond is not None and cond.subject.head == "tv"
+    assert [c.guards for c in out] == [(cond,), (cond,), ()]
+    assert heads(out[0]) == ["tv"] and heads(out[1]) == ["tv"]  # "it" is the tv
+    assert verbs(parse(text, tv_env(False))) == ["bring"]  # decided on the start: skipped
+    assert all(not c.guards for c in parse(text, tv_env(True)))
+    # an anaphor after the branch has named something else is left to grounding
+    later = parse("If the cup is dirty, take the spoon and wash it", defer=True)
+    assert heads(later[1]) == ["it"]
+    # after its frame, a condition's subject is not what the frame's anaphor points back to;
+    # nor is an action ("after cleaning the plates")
+    back = parse("Get the ramen and put it in the pot when the water is boiling", defer=True)
+    assert heads(back[1])[0] == "it" and back[1].guards
+    done = parse("After cleaning the plates, put them near the kettle", defer=True)
+    assert heads(done[0])[0] == "them"
+
+
+def test_a_condition_after_its_frame_asks_about_what_the_frame_names() -> None:
+    (out,) = parse("turn off the tv if it is on", defer=True)
+    (guard,) = out.guards
+    assert guard.subject is not None and guard.subject.head == "tv"
+    assert verbs(parse("turn off the tv if it is on", tv_env(True))) == ["turn"]
+    assert parse("turn off the tv if it is on", tv_env(False)) == []
+
+
+def test_skip_reason_decides_guards_on_the_environment_given() -> None:
+    from envlex.language.conditions import skip_reason
+
+    (clause,) = parse("If the tv is on, turn it off", defer=True)
+    assert skip_reason(clause, tv_env(True)) == ""
+    assert skip_reason(clause, tv_env(False)) == 'the condition "the tv is on" does not hold'
+    (unknown,) = parse("When the water is boiling, add the ramen", defer=True)
+    assert skip_reason(unknown, tv_env(False)) == ""  # undecidable: carried out
+    (never,) = parse("Never open the fridge", defer=True)
+    assert skip_reason(never, tv_env(True)).startswith("the text says not to")
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["Don't open the fridge", "do not open the fridge", "Please never open the fridge"],
+)
+def test_a_negated_frame_is_marked(text: str) -> None:
+    (out,) = parse(text)
+    assert out.negated and out.verb == "open" and heads(out) == ["fridge"]
+    said = out.sentence.lower().split()
+    assert {"don't", "not", "never"} & set(said)  # the negation stays in the clause's text
+
+
+def test_a_negated_frame_after_but_is_its_own_clause() -> None:
+    out = parse("Take the cup but do not open the fridge")
+    assert [(c.verb, heads(c), c.negated) for c in out] == [
+        ("take", ["cup"], False),
+        ("open", ["fridge"], True),
+    ]
+    assert not any(c.negated for c in parse("Do the dishes and open the fridge"))
+
+
 def test_condition_test_callback_and_unknown_default() -> None:
     g = parse_graph("When the water is boiling, add the ramen and stir it. Serve it")
     assert verbs(reduce_graph(g, tv_env(True), lambda c, e: False)) == ["serve"]

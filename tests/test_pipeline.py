@@ -92,3 +92,37 @@ def test_the_report_shows_what_each_description_was_grounded_to(demo_model_file:
     none = replace(take.trace, extra={**take.trace.extra, "grounding": [None] * len(grounding)})
     bare = replace(rep, clauses=(replace(take, trace=none),))
     assert "mug -> (no object matches)" in format_report(bare)
+
+
+def test_a_branch_is_decided_where_its_clauses_are_reached(demo_model_file: Path) -> None:
+    # "if the TV is on" is false in the start environment, but the first clause makes it true
+    from envlex.pipeline.report import EXIT_OK, format_report
+
+    pipe = Pipeline.from_config(model=demo_model_file)
+    env = read_environment_file(ENV_FILE)
+    assert not any(a.pred == "state" and a.args[1] == "IsOn" for a in env.atoms)
+    rep = pipe.run("Turn on the TV. If the TV is on, turn it off", env)
+    first, second = rep.clauses
+    assert "IsOn" in first.trace.postcondition
+    assert second.clause.guards and not second.skipped and second.grounded
+    alone = pipe.run("If the TV is on, turn it off", env)
+    (only,) = alone.clauses
+    assert only.skipped and not only.trace.plan and not alone.actions
+    assert alone.exit_status == EXIT_OK  # nothing to do is the answer, not a failure
+    text = format_report(alone)
+    assert 'skipped: the condition "the tv is on" does not hold' in text
+    assert "1 skipped (condition false)" in text
+    assert report_json(alone)["clauses"][0]["skipped"]
+
+
+def test_a_clause_the_text_says_not_to_do_is_not_carried_out(demo_model_file: Path) -> None:
+    from envlex.pipeline.report import format_report
+
+    pipe = Pipeline.from_config(model=demo_model_file)
+    env = read_environment_file(ENV_FILE)
+    rep = pipe.run("Take the mug but do not open the fridge", env)
+    take, fridge = rep.clauses
+    assert take.grounded and not take.skipped
+    assert fridge.clause.negated and fridge.skipped and not fridge.trace.plan
+    assert all(a.name != "open" for a in rep.actions)
+    assert 'the text says not to: "do not open the fridge"' in format_report(rep)

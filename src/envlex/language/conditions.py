@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from dataclasses import replace
 
+from envlex.language.lexical import lemma
 from envlex.world.environment import Environment, category_of
-from envlex.world.instruction import PRONOUNS, Condition, Description
+from envlex.world.instruction import PRONOUNS, Clause, Condition, Description
 
 _AUX = frozenset(
     {
@@ -216,3 +218,53 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
     if condition.predicate in _NEGATIVE:
         found = not found
     return found != condition.negated
+
+
+def skip_reason(clause: Clause, env: Environment) -> str:
+    """Why ``clause`` is not carried out in ``env``, or ``""``: the text says not to do it
+    (:attr:`Clause.negated`), or one of its guards (:attr:`Clause.guards`) is false in
+    ``env`` (a guard the evaluator cannot decide counts as holding, as when parsing)."""
+    if clause.negated:
+        return f'the text says not to: "{clause.sentence.strip()}"'
+    for cond in clause.guards:
+        try:
+            if default_condition_holds(cond, env) is False:
+                return f'the condition "{cond.text}" does not hold'
+        except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
+            continue
+    return ""
+
+
+def branch_antecedent(cond: Condition) -> Description | None:
+    """What an anaphor of the branch ``cond`` opens refers to: the condition's subject, unless
+    it is an anaphor itself or an action ("after cleaning the plates", a gerund)."""
+    subject = cond.subject
+    if subject is None or subject.anaphor:
+        return None
+    head = subject.head.lower()
+    if head.endswith("ing") and lemma(head, "v") != head:
+        return None
+    return subject
+
+
+def subject_from_frame(cond: Condition, clause: Clause) -> Condition:
+    """``cond``, a condition after the frame ``clause`` it governs, with an anaphor subject
+    read as the first object that frame names: "turn off the TV if it is on" asks whether
+    the TV is on."""
+    subject = cond.subject
+    if subject is None or not subject.anaphor:
+        return cond
+    named = [d for d in clause.descriptions if not d.anaphor]
+    return replace(cond, subject=named[0]) if named else cond
+
+
+def resolve_anaphors(clause: Clause, antecedent: Description) -> tuple[Clause, Description | None]:
+    """``clause`` with its anaphors before any other description replaced by
+    ``antecedent``, and the antecedent if it is still open (``None`` once the clause names
+    another object, which a later anaphor more likely means)."""
+    descs = list(clause.descriptions)
+    for k, d in enumerate(descs):
+        if not d.anaphor:
+            return replace(clause, descriptions=tuple(descs)), None
+        descs[k] = antecedent
+    return replace(clause, descriptions=tuple(descs)), antecedent

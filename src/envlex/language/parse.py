@@ -36,7 +36,12 @@ from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from envlex.language.conditions import default_condition_holds
+from envlex.language.conditions import (
+    branch_antecedent,
+    default_condition_holds,
+    resolve_anaphors,
+    subject_from_frame,
+)
 from envlex.language.lexical import tokenize
 from envlex.language.segment import (
     ADVERBS,
@@ -225,6 +230,7 @@ def _frame_clauses(fr: FrameItem, split: bool) -> list[Clause]:
             None,
             parts,
             minutes,
+            negated=fr.negated,
         )
         for g in groups
     ]
@@ -273,7 +279,7 @@ def _build(
                     # edges into that frame through a new condition node.
                     c = node
                     node += 1
-                    graph.add_node(c, kind="if", sentence=s, condition=cond)
+                    graph.add_node(c, kind="if", sentence=s, condition=cond, postposed=True)
                     for src, _, data in list(graph.in_edges(prev_frame, data=True)):
                         if data.get("label") == "repeat":
                             continue
@@ -332,6 +338,8 @@ def reduce_graph(
     graph: nx.DiGraph,
     env: Environment | None = None,
     condition_holds: ConditionTest | None = None,
+    *,
+    defer: bool = False,
 ) -> list[Clause]:
     """The clause sequence c1..ck: walk the graph from its entry, deciding each branch.
 
@@ -339,22 +347,40 @@ def reduce_graph(
     :func:`default_condition_holds`) when an environment is given; when there is none, or
     the test answers ``None``, the branch is taken (the condition is assumed true). The first
     clause of a taken branch and each clause bounded by *until* carry the condition.
+
+    ``defer``: no branch is decided here. Every branch is taken, and each clause in one
+    carries the conditions of the branches it lies in (``Clause.guards``), to be decided on
+    the environment the clause is reached in, after the clauses before it have acted (a
+    condition the text's own first clauses make true, "turn on the TV; if it is on, ...",
+    cannot be decided on the start environment).
+
+    An anaphor that a branch's clauses use before naming anything else refers to the subject
+    of a condition that opens the branch: "if the cup is dirty, wash it" washes the cup. (In
+    "put it in the pot when the water boils" the anaphor points back, not to the water.)
     """
     test = condition_holds or default_condition_holds
     out: list[Clause] = []
     cur = graph.graph.get("entry")
     governing: Condition | None = None
+    antecedent: Description | None = None  # the subject an anaphor of the branch refers to
+    scopes: list[tuple[Condition, object]] = []  # deferred conditions and where each ends
     seen: set[int] = set()
     while cur is not None and cur not in seen:
         seen.add(cur)
+        while scopes and scopes[-1][1] == cur:  # the branch rejoins here
+            scopes.pop()
         data = graph.nodes[cur]
         succ = {d.get("label", "next"): v for _, v, d in graph.out_edges(cur, data=True)}
         kind = data.get("kind")
         if kind == "frame":
             clause = data["clause"]
+            if antecedent is not None:
+                clause, antecedent = resolve_anaphors(clause, antecedent)
             if governing is not None:
                 clause = replace(clause, condition=governing)
                 governing = None
+            if scopes:
+                clause = replace(clause, guards=tuple(c for c, _ in scopes))
             out.append(clause)
             cur = succ.get("next")
         elif kind == "until":
@@ -362,14 +388,22 @@ def reduce_graph(
                 out[-1] = replace(out[-1], condition=data["condition"])
             cur = succ.get("next")
         elif kind == "if":
+            after = bool(data.get("postposed"))  # the condition follows the frame it governs
+            cond = data["condition"]
+            governed = graph.nodes[succ["true"]] if succ.get("true") is not None else {}
+            if after and governed.get("kind") == "frame":
+                cond = subject_from_frame(cond, governed["clause"])
             holds: bool | None = None
-            if env is not None:
+            if defer:
+                scopes.append((cond, succ.get("false")))
+            elif env is not None:
                 try:
-                    holds = test(data["condition"], env)
+                    holds = test(cond, env)
                 except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
                     holds = None
             if holds is None or holds:
-                governing = data["condition"]
+                governing = cond
+                antecedent = None if after else branch_antecedent(cond)
                 cur = succ.get("true", succ.get("false"))
             else:
                 cur = succ.get("false")
@@ -379,10 +413,16 @@ def reduce_graph(
 
 
 def parse(
-    text: str, env: Environment | None = None, *, split_conjunctions: bool | None = None
+    text: str,
+    env: Environment | None = None,
+    *,
+    split_conjunctions: bool | None = None,
+    defer: bool = False,
 ) -> list[Clause]:
-    """Parse ``text`` and reduce its graph on ``env``: the clauses c1..ck."""
-    return reduce_graph(parse_graph(text, split_conjunctions=split_conjunctions), env)
+    """Parse ``text`` and reduce its graph on ``env``: the clauses c1..ck (``defer``: the
+    branch conditions left to the clauses' :attr:`~Clause.guards`, see :func:`reduce_graph`)."""
+    graph = parse_graph(text, split_conjunctions=split_conjunctions)
+    return reduce_graph(graph, env, defer=defer)
 
 
 def clauses_for(
@@ -390,8 +430,8 @@ def clauses_for(
 ) -> tuple[Clause, ...]:
     """The clauses of a VEIL-500 example from the ``corpus`` parse or ``envlex``'s parser.
 
-    The envlex parse is reduced on the example's initial environment (branch conditions the
-    default evaluator cannot decide are taken).
+    The envlex parse leaves each branch condition to be decided where its clauses are
+    reached (``Clause.guards``, :func:`reduce_graph` with ``defer``), as ``envlex run`` does.
     """
     from envlex.errors import InputError
 
@@ -399,7 +439,12 @@ def clauses_for(
         return tuple(c.clause for c in example.clauses)
     if parser == "envlex":
         return tuple(
-            parse(example.text, example.demo.initial, split_conjunctions=split_conjunctions)
+            parse(
+                example.text,
+                example.demo.initial,
+                split_conjunctions=split_conjunctions,
+                defer=True,
+            )
         )
     raise InputError(f"unknown parser {parser!r} (choose corpus or envlex)")
 

@@ -229,6 +229,7 @@ class FrameItem:
     surface_verb: str
     args: list[str]
     text: list[str]
+    negated: bool = False  # "don't open the fridge": the text says not to
 
 
 @dataclass
@@ -323,6 +324,7 @@ def _run_on_verb(before: Sequence[str], word: str, nxt: str) -> bool:
         strong_verb(word)
         and len(before) >= 2
         and not _closed(before[-1])
+        and before[-1] not in NEGATIONS | {"not", "ever"}  # "please never open the fridge"
         and before[-1].isalpha()
         and (nxt in DETERMINERS or nxt in PRONOUNS or nxt in PREPOSITIONS)
         and not (word == "close" and nxt == "to")  # "move the mug close to the syrup"
@@ -343,6 +345,24 @@ def _skip_fillers(words: Sequence[str]) -> int:
     if k > i and k < len(words) and (j > i or words[i] in MODALS):
         return k
     return i
+
+
+#: Words that say not to do what follows: "don't", "never", "do not" (two words).
+NEGATIONS = frozenset({"don't", "dont", "don’t", "never"})
+
+
+def _negation(words: Sequence[str], i: int) -> tuple[bool, int]:
+    """Whether a negation starts at ``words[i]`` ("don't open", "do not open", "never
+    open"), and the index after it and any fillers or "you" (``i`` when there is none)."""
+    if i < len(words) and words[i] in NEGATIONS:
+        j = i + 1
+    elif i + 1 < len(words) and words[i] == "do" and words[i + 1] in {"not", "n't"}:
+        j = i + 2
+    else:
+        return False, i
+    while j < len(words) and words[j] in FILLERS | {"ever", "you"}:
+        j += 1
+    return j < len(words), j
 
 
 def _verb_at(words: Sequence[str], i: int, conn: str, frame_in_sentence: bool) -> bool:
@@ -405,7 +425,8 @@ def sentence_items(sentence: Sequence[str]) -> list[FrameItem | CondItem]:
             if not main:
                 continue
             words, surface, conn = words[cut:], surface[cut:], ""
-        start = _skip_fillers(words)
+        start = said = _skip_fillers(words)
+        negated, start = _negation(words, start)
         if conn in {"while", "before"}:
             conn = ","
         if _verb_at(words, start, conn, frame_in_sentence):
@@ -427,7 +448,11 @@ def sentence_items(sentence: Sequence[str]) -> list[FrameItem | CondItem]:
         if _unknown(words[idx]) and idx + 1 == len(words):
             continue  # a vocative or stray word ("Dave, take ..."), not a frame
         fr = FrameItem(
-            lemma(words[idx], "v"), surface[idx], list(words[idx + 1 :]), list(surface[start:])
+            lemma(words[idx], "v"),
+            surface[idx],
+            list(words[idx + 1 :]),
+            list(surface[said if negated and idx == start else start :]),
+            negated and idx == start,
         )
         items.append(fr)
         last = fr

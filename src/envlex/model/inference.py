@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from envlex.errors import InputError
+from envlex.language.conditions import skip_reason
 from envlex.language.grounding import GroundingContext
 from envlex.language.lexical import verb_key
 from envlex.model.candidate_memo import CandidateMemo, Ident
@@ -378,6 +379,7 @@ def infer(
     for i, clause in enumerate(inp.clauses):
         known = bool(lexicon.entries(verb_of(clause)))
         nxt: list[_State] = []
+        acted = False
         left = time_left()
         if left is not None and left <= 0:  # the run's time limit: the rest get no actions
             out = {"status": "timeout", "message": "the run's time limit was reached"}
@@ -389,6 +391,13 @@ def infer(
             prev_clause = clause
             continue
         for st in states:
+            why = skip_reason(clause, st.env)
+            if why:  # negated, or its branch is not taken here: no actions, no choice
+                tr = clause_trace(clause, None, (), 0, 0, 0, 0, weights, known)
+                tr.extra["skipped"] = why
+                nxt.append(replace(st, traces=st.traces + (tr,)))
+                continue
+            acted = True
             ranked, explored, approx, ground = candidates(
                 clause,
                 prev_clause,
@@ -450,7 +459,8 @@ def infer(
                 nxt.append(replace(st, traces=st.traces + (tr,)))
         nxt.sort(key=lambda s: -s.score)
         states = nxt[:beam]
-        prev_clause = clause
+        if acted:  # a clause no sequence carried out is no previous clause for the next
+            prev_clause = clause
     best = states[0]
     if cfg.grow:
         grow_lexicon(lexicon, inp, best.chosen)

@@ -57,6 +57,12 @@ class ClauseReport:
         return list(self.trace.extra.get("planner_outcomes") or [])
 
     @property
+    def skipped(self) -> str:
+        """Why the clause was not carried out at all (a condition of its branch is false in
+        the environment it was reached in), or ``""``."""
+        return str(self.trace.extra.get("skipped") or "")
+
+    @property
     def planner_failed(self) -> bool:
         """Not grounded, and the planner failed (error or time-out) rather than answered."""
         return not self.grounded and any(
@@ -105,6 +111,8 @@ class RunReport:
     def exit_status(self) -> int:
         if self.grounded:
             return EXIT_OK
+        if self.clauses and all(c.skipped for c in self.clauses):
+            return EXIT_OK  # every branch's condition is false: nothing to do is the answer
         if any(c.planner_failed for c in self.clauses):
             return EXIT_PLANNER_FAILED
         return EXIT_NONE_GROUNDED
@@ -187,6 +195,8 @@ def _clause_json(c: ClauseReport) -> dict[str, Any]:
         "descriptions": descs,
         "relations": rels,
         "condition": _condition_json(cond),
+        "guards": [_condition_json(g) for g in cl.guards],
+        "skipped": c.skipped or None,
         "duration_minutes": cl.duration,
         "grounded": c.grounded,
         "postcondition": tr.postcondition or None,
@@ -286,6 +296,9 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
                 f"  condition:    {cond['kind']} {cond['text']}"
                 + (f"  ~ {cond['formula']}" if cond.get("formula") else "")
             )
+        elif cl.guards:  # a later clause of a conditional branch
+            g = cl.guards[-1]
+            lines.append(f"  condition:    {g.kind} {printable(g.text)} (its branch)")
         if cl.duration:
             lines.append(f"  duration:     {cl.duration:g} minutes")
         if c.grounded:
@@ -295,6 +308,9 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
                 lines.append(f"  carried out: {printable(str(tr.extra['how']))}")
             if verbose and tr.extra.get("entry"):
                 lines.append(f"  entry: {tr.extra['entry']}  mapping: {tr.extra.get('mapping')}")
+        elif c.skipped:
+            lines.append(f"  skipped: {printable(c.skipped)} when it is reached: no actions")
+            continue
         elif c.planner_failed:
             lines.append("  postcondition: none: the planner failed, no actions for this clause")
         else:
@@ -325,9 +341,12 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
     if not added and not removed:
         lines.append("  (none)")
     total = rep.timings.get("total_s")
+    skipped = sum(bool(c.skipped) for c in rep.clauses)
     lines.append(
-        f"result: {rep.grounded} of {len(rep.clauses)} clause(s) grounded, {len(rep.actions)} "
-        f"action(s), {rep.inapplicable} inapplicable" + (f"; {total:.2f} s" if total else "")
+        f"result: {rep.grounded} of {len(rep.clauses)} clause(s) grounded"
+        + (f", {skipped} skipped (condition false)" if skipped else "")
+        + f", {len(rep.actions)} action(s), {rep.inapplicable} inapplicable"
+        + (f"; {total:.2f} s" if total else "")
     )
     if rep.time_limited:
         lines.append(

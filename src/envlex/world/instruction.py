@@ -122,6 +122,12 @@ class Clause:
     particles: tuple[str, ...] = ()
     #: Minutes of a "for N minutes" phrase, if any.
     duration: float | None = None
+    #: The *if/when* conditions of every branch the clause lies in, outermost first, when
+    #: the parse leaves them to be decided on the environment the clause is reached in
+    #: (``parse(..., defer=True)``): the clause is carried out only if none is false there.
+    guards: tuple[Condition, ...] = ()
+    #: The text says not to do it ("don't open the fridge"): it is not carried out.
+    negated: bool = False
 
     def __str__(self) -> str:
         args = ", ".join(d.text for d in self.descriptions)
