@@ -115,6 +115,34 @@ def test_page_runs_the_kettle_instruction_on_the_demo_home(browser, served) -> N
     assert path.stat().st_size > 20_000
 
 
+def test_page_says_which_clause_was_skipped_and_why(browser, served) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions as ec
+    from selenium.webdriver.support.ui import Select, WebDriverWait
+
+    browser.get(served.url + "/")
+    wait = WebDriverWait(browser, 300)
+    wait.until(
+        ec.presence_of_element_located((By.CSS_SELECTOR, "#where option[value='home:env-home']"))
+    )
+    Select(browser.find_element(By.ID, "where")).select_by_value("home:env-home")
+    box = browser.find_element(By.ID, "text")
+    box.clear()
+    box.send_keys("Take the mug but do not open the fridge")
+    browser.find_element(By.ID, "run").click()
+    wait.until(ec.visibility_of_element_located((By.CSS_SELECTOR, "#clauses .skipped")))
+    clauses = browser.find_elements(By.CSS_SELECTOR, "#clauses .clause")
+    assert len(clauses) == 2
+    assert clauses[0].find_element(By.CSS_SELECTOR, ".postcondition").text.startswith("(")
+    note = clauses[1].find_element(By.CSS_SELECTOR, ".skipped").text
+    assert note.startswith("skipped: the text says not to") and "fridge" in note
+    assert not clauses[1].find_elements(By.CSS_SELECTOR, ".warn")
+    assert "1 skipped" in browser.find_element(By.ID, "summary").text
+    plan = [li.text for li in browser.find_elements(By.CSS_SELECTOR, "#plan li")]
+    assert plan and not any(a.startswith("open ") for a in plan)
+    full_page_screenshot(browser, "serve-page-skipped.png")
+
+
 def test_page_shows_a_bad_upload_with_its_location(browser, served, tmp_path) -> None:
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support import expected_conditions as ec
