@@ -205,6 +205,45 @@ def test_planner_call_cap_and_unsatisfiable_clause_continues() -> None:
     assert len(pred.actions) == 1
 
 
+def test_a_clause_whose_guard_is_false_or_that_is_negated_is_skipped() -> None:
+    from envlex.language.conditions import parse_condition
+
+    forms = {"put": [lf("(On Cup_1 Table_1)")], "take": [lf("(Grasping Robot Mug_1)", "take")]}
+    full = parse_condition("if", "the cup is full".split())  # false: the cup holds nothing
+    take = Clause("take", (Description.from_text("mug"),))
+    planner = FakePlanner()
+    clauses = [replace(PUT, guards=(full,)), replace(take, negated=True), take]
+    pred = infer(
+        text(clauses, kitchen()),
+        Lexicon(),
+        FeatureStats(),
+        weights(obj_precision=1.0),
+        comps(planner, forms),
+        NO_LEX,
+    )
+    put, never, taken = pred.trace
+    assert put.extra["skipped"] == 'the condition "the cup is full" does not hold'
+    assert never.extra["skipped"].startswith("the text says not to")
+    assert put.planner_calls == never.planner_calls == 0 and not put.plan
+    assert taken.postcondition == "(Grasping Robot Mug_1)" and "skipped" not in taken.extra
+    assert planner.calls == ["(Grasping Robot Mug_1)"]
+
+
+def test_mentioned_objects_come_after_the_touched_ones() -> None:
+    from envlex.model.recency import mentioned_last
+
+    form = lf("(Grasping Robot Cup_1) & (Grasping Robot Mug_1)", "grab")
+    touched = ("Cup_1", "Mug_1")  # the entry grasped the mug after the cup
+    # the first description's object last; one the form does not involve is left out
+    assert mentioned_last(touched, form, ("Cup_1", None, "Table_1"), 40) == (
+        "Cup_1",
+        "Mug_1",
+        "Cup_1",
+    )
+    assert mentioned_last(touched, form, (), 40) == touched
+    assert mentioned_last(touched, form, ("Cup_1",), 2) == ("Mug_1", "Cup_1")
+
+
 def test_lexicon_growth_across_two_texts() -> None:
     frob = Clause("frobnicate", (Description.from_text("cup"),))
     forms = {"frobnicate": [lf("(Grasping Robot Cup_1)", "frobnicate")]}

@@ -39,6 +39,7 @@ from envlex.model.features import (
     objects_described,
     reanchored,
 )
+from envlex.model.recency import mentioned_last, recent_objects
 from envlex.model.scored import Scored, clause_trace, planner_outcome, rank_order
 from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
@@ -53,7 +54,7 @@ from envlex.semantics.logical_form import (
 from envlex.semantics.plausibility import TRIMMED, trimmed
 from envlex.semantics.search import SearchResult, canonical_form, referred_objects, search
 from envlex.world.action import Action
-from envlex.world.environment import ROBOT, Environment, Literal
+from envlex.world.environment import Environment, Literal
 from envlex.world.instruction import Clause, ClauseTrace, TextInput, TextPrediction
 
 
@@ -85,6 +86,10 @@ class InferenceConfig:
     # (argmax ρ per description): an entry brings what its clause did to other objects too
     lexicon_trim: bool = False
     recent: int = 40  # action-object occurrences remembered for anaphora (oldest first)
+    # after a clause, the objects its descriptions named (and its form involves) count as
+    # the most recent, its first description's last: "grab a glass, fill it" means the glass
+    # even when the chosen entry also grasped a plate after it
+    mention_recency: bool = False
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> InferenceConfig:
@@ -358,12 +363,6 @@ class _State:
     recent: tuple[str, ...]
 
 
-def recent_objects(actions: Sequence[Action], limit: int) -> tuple[str, ...]:
-    """The objects of the last actions, one per occurrence, oldest first (robot left out)."""
-    objs = tuple(o for a in actions for o in a.objects if o != ROBOT)
-    return objs[-limit:] if limit > 0 else ()
-
-
 def infer(
     inp: TextInput,
     lexicon: Lexicon,
@@ -447,7 +446,12 @@ def infer(
                         st.traces + (tr,),
                         st.chosen + ((i, cand),),
                         cand.form,
-                        recent_objects(st.actions + acts, cfg.recent),
+                        mentioned_last(
+                            recent_objects(st.actions + acts, cfg.recent),
+                            cand.form,
+                            ground if cfg.mention_recency else (),
+                            cfg.recent,
+                        ),
                     )
                 )
             if not found:  # no satisfiable candidate: no actions, the next clause continues
