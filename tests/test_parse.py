@@ -158,6 +158,21 @@ def test_a_condition_after_its_frame_asks_about_what_the_frame_names() -> None:
     assert parse("turn off the tv if it is on", tv_env(False)) == []
 
 
+@pytest.mark.parametrize(
+    ("text", "descriptions"),
+    [
+        ("Bring me the remote", ["remote"]),
+        ("Get us a coke from the fridge", ["coke", "fridge"]),
+        ("give him some food", ["food"]),
+        ("put them on the table", ["them", "table"]),  # the object, not a recipient
+        ("collect them all into a neat stack", ["them", "neat stack"]),
+    ],
+)
+def test_a_recipient_pronoun_is_no_object(text: str, descriptions: list[str]) -> None:
+    (out,) = parse(text)
+    assert [d.text for d in out.descriptions] == descriptions
+
+
 def test_skip_reason_decides_guards_on_the_environment_given() -> None:
     from envlex.language.conditions import skip_reason
 

@@ -139,6 +139,15 @@ def _head_word(word: str) -> str:
     return re.sub(r"['\u2019]s$", "", word)
 
 
+#: Pronouns that name a person receiving the object when a noun phrase follows them.
+RECIPIENTS = frozenset({"me", "us", "him", "her", "them"})
+
+
+def _object_follows(word: str) -> bool:
+    # "them all", "them both": the pronoun is the object, the quantifier floats after it
+    return np_start(word) and word not in {"all", "both", "each", "it", "them"}
+
+
 def _phrases(words: Sequence[str]) -> list[_NP]:
     """Split argument words into noun phrases at prepositions and conjunctions."""
     nps: list[_NP] = [_NP([], "", False)]
@@ -166,6 +175,8 @@ def _phrases(words: Sequence[str]) -> list[_NP]:
         elif w in CONJUNCTIONS or w in {",", "then"}:
             if cur.words:
                 nps.append(_NP([], cur.relation, True))
+        elif i == 0 and w in RECIPIENTS and i + 1 < n and _object_follows(words[i + 1]):
+            pass  # the recipient of "bring me the remote", "give them a coke": no object here
         elif (
             w in DETERMINERS
             or w in NUMBERS
