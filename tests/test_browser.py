@@ -72,7 +72,8 @@ def full_page_screenshot(driver, name: str, most: int = 2600):  # type: ignore[n
     return path
 
 
-def test_page_runs_the_kettle_instruction_on_the_demo_home(browser, served) -> None:
+def run_on_demo_home(browser, served, text: str):  # type: ignore[no-untyped-def]
+    """Type ``text`` for the bundled home env-home and press Run, as a person would; the wait."""
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support import expected_conditions as ec
     from selenium.webdriver.support.ui import Select, WebDriverWait
@@ -85,8 +86,16 @@ def test_page_runs_the_kettle_instruction_on_the_demo_home(browser, served) -> N
     Select(browser.find_element(By.ID, "where")).select_by_value("home:env-home")
     box = browser.find_element(By.ID, "text")
     box.clear()
-    box.send_keys(KETTLE)
+    box.send_keys(text)
     browser.find_element(By.ID, "run").click()
+    return wait
+
+
+def test_page_runs_the_kettle_instruction_on_the_demo_home(browser, served) -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions as ec
+
+    wait = run_on_demo_home(browser, served, KETTLE)
     wait.until(ec.visibility_of_element_located((By.CSS_SELECTOR, "#plan li")))
     plan = [li.text for li in browser.find_elements(By.CSS_SELECTOR, "#plan li")]
     assert plan and plan != ["(no actions)"] and all(" " in a or a for a in plan)
@@ -118,18 +127,8 @@ def test_page_runs_the_kettle_instruction_on_the_demo_home(browser, served) -> N
 def test_page_says_which_clause_was_skipped_and_why(browser, served) -> None:
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support import expected_conditions as ec
-    from selenium.webdriver.support.ui import Select, WebDriverWait
 
-    browser.get(served.url + "/")
-    wait = WebDriverWait(browser, 300)
-    wait.until(
-        ec.presence_of_element_located((By.CSS_SELECTOR, "#where option[value='home:env-home']"))
-    )
-    Select(browser.find_element(By.ID, "where")).select_by_value("home:env-home")
-    box = browser.find_element(By.ID, "text")
-    box.clear()
-    box.send_keys("Take the mug but do not open the fridge")
-    browser.find_element(By.ID, "run").click()
+    wait = run_on_demo_home(browser, served, "Take the mug but do not open the fridge")
     wait.until(ec.visibility_of_element_located((By.CSS_SELECTOR, "#clauses .skipped")))
     clauses = browser.find_elements(By.CSS_SELECTOR, "#clauses .clause")
     assert len(clauses) == 2
