@@ -222,7 +222,9 @@ def test_a_clause_whose_guard_is_false_or_that_is_negated_is_skipped() -> None:
         NO_LEX,
     )
     put, never, taken = pred.trace
-    assert put.extra["skipped"] == 'the condition "the cup is full" does not hold'
+    assert put.extra["skipped"] == (
+        'the condition "the cup is full" does not hold when it is reached'
+    )
     assert never.extra["skipped"].startswith("the text says not to")
     assert put.planner_calls == never.planner_calls == 0 and not put.plan
     assert taken.postcondition == "(Grasping Robot Mug_1)" and "skipped" not in taken.extra

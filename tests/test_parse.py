@@ -178,7 +178,9 @@ def test_skip_reason_decides_guards_on_the_environment_given() -> None:
 
     (clause,) = parse("If the tv is on, turn it off", defer=True)
     assert skip_reason(clause, tv_env(True)) == ""
-    assert skip_reason(clause, tv_env(False)) == 'the condition "the tv is on" does not hold'
+    assert skip_reason(clause, tv_env(False)) == (
+        'the condition "the tv is on" does not hold when it is reached'
+    )
     (unknown,) = parse("When the water is boiling, add the ramen", defer=True)
     assert skip_reason(unknown, tv_env(False)) == ""  # undecidable: carried out
     (never,) = parse("Never open the fridge", defer=True)

@@ -110,8 +110,8 @@ def test_a_branch_is_decided_where_its_clauses_are_reached(demo_model_file: Path
     assert only.skipped and not only.trace.plan and not alone.actions
     assert alone.exit_status == EXIT_OK  # nothing to do is the answer, not a failure
     text = format_report(alone)
-    assert 'skipped: the condition "the tv is on" does not hold' in text
-    assert "1 skipped (condition false)" in text
+    assert 'skipped: the condition "the tv is on" does not hold when it is reached' in text
+    assert "1 skipped," in text
     assert report_json(alone)["clauses"][0]["skipped"]
 
 
@@ -125,4 +125,4 @@ def test_a_clause_the_text_says_not_to_do_is_not_carried_out(demo_model_file: Pa
     assert take.grounded and not take.skipped
     assert fridge.clause.negated and fridge.skipped and not fridge.trace.plan
     assert all(a.name != "open" for a in rep.actions)
-    assert 'the text says not to: "do not open the fridge"' in format_report(rep)
+    assert 'skipped: the text says not to ("do not open the fridge")' in format_report(rep)

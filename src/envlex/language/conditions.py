@@ -225,11 +225,11 @@ def skip_reason(clause: Clause, env: Environment) -> str:
     (:attr:`Clause.negated`), or one of its guards (:attr:`Clause.guards`) is false in
     ``env`` (a guard the evaluator cannot decide counts as holding, as when parsing)."""
     if clause.negated:
-        return f'the text says not to: "{clause.sentence.strip()}"'
+        return f'the text says not to ("{clause.sentence.strip()}")'
     for cond in clause.guards:
         try:
             if default_condition_holds(cond, env) is False:
-                return f'the condition "{cond.text}" does not hold'
+                return f'the condition "{cond.text}" does not hold when it is reached'
         except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
             continue
     return ""

@@ -59,7 +59,7 @@ class ClauseReport:
     @property
     def skipped(self) -> str:
         """Why the clause was not carried out at all (a condition of its branch is false in
-        the environment it was reached in), or ``""``."""
+        the environment it was reached in, or the text says not to do it), or ``""``."""
         return str(self.trace.extra.get("skipped") or "")
 
     @property
@@ -112,7 +112,7 @@ class RunReport:
         if self.grounded:
             return EXIT_OK
         if self.clauses and all(c.skipped for c in self.clauses):
-            return EXIT_OK  # every branch's condition is false: nothing to do is the answer
+            return EXIT_OK  # nothing to do (conditions false, or negated) is the answer
         if any(c.planner_failed for c in self.clauses):
             return EXIT_PLANNER_FAILED
         return EXIT_NONE_GROUNDED
@@ -309,7 +309,7 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
             if verbose and tr.extra.get("entry"):
                 lines.append(f"  entry: {tr.extra['entry']}  mapping: {tr.extra.get('mapping')}")
         elif c.skipped:
-            lines.append(f"  skipped: {printable(c.skipped)} when it is reached: no actions")
+            lines.append(f"  skipped: {printable(c.skipped)}: no actions")
             continue
         elif c.planner_failed:
             lines.append("  postcondition: none: the planner failed, no actions for this clause")
@@ -344,7 +344,7 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
     skipped = sum(bool(c.skipped) for c in rep.clauses)
     lines.append(
         f"result: {rep.grounded} of {len(rep.clauses)} clause(s) grounded"
-        + (f", {skipped} skipped (condition false)" if skipped else "")
+        + (f", {skipped} skipped" if skipped else "")
         + f", {len(rep.actions)} action(s), {rep.inapplicable} inapplicable"
         + (f"; {total:.2f} s" if total else "")
     )
