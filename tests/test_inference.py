@@ -231,6 +231,33 @@ def test_a_clause_whose_guard_is_false_or_that_is_negated_is_skipped() -> None:
     assert planner.calls == ["(Grasping Robot Mug_1)"]
 
 
+def test_a_branch_keeps_the_decision_made_where_it_opens() -> None:
+    from envlex.language.conditions import parse_condition
+
+    empty = parse_condition("if", "the cup is empty".split())  # true until the cup is filled
+    fill = Clause("fill", (Description.from_text("cup"),), guards=(empty,), opens=1)
+    take = Clause("take", (Description.from_text("mug"),), guards=(empty,))  # same branch
+    forms = {
+        "fill": [lf("(state Cup_1 Water)", "fill")],
+        "take": [lf("(Grasping Robot Mug_1)", "take")],
+    }
+
+    def run(clauses: list[Clause]) -> list[str]:
+        pred = infer(
+            text(clauses, kitchen()),
+            Lexicon(),
+            FeatureStats(),
+            weights(obj_precision=1.0),
+            comps(FakePlanner(), forms),
+            NO_LEX,
+        )
+        return [t.postcondition or t.extra.get("skipped", "") for t in pred.trace]
+
+    assert run([fill, take]) == ["(state Cup_1 Water)", "(Grasping Robot Mug_1)"]
+    # a take that opens a branch of its own is decided on the filled cup: skipped
+    assert run([fill, replace(take, opens=1)])[1].startswith('the condition "the cup is empty"')
+
+
 def test_mentioned_objects_come_after_the_touched_ones() -> None:
     from envlex.model.recency import mentioned_last
 

@@ -136,6 +136,7 @@ def test_deferred_branches_guard_their_clauses_and_anaphors_take_the_subject() -
     cond = out[0].condition
     assert cond is not None and cond.subject.head == "tv"
     assert [c.guards for c in out] == [(cond,), (cond,), ()]
+    assert [c.opens for c in out] == [1, 0, 0]
     assert heads(out[0]) == ["tv"] and heads(out[1]) == ["tv"]  # "it" is the tv
     assert verbs(parse(text, tv_env(False))) == ["bring"]  # decided on the start: skipped
     assert all(not c.guards for c in parse(text, tv_env(True)))
@@ -177,14 +178,22 @@ def test_skip_reason_decides_guards_on_the_environment_given() -> None:
     from envlex.language.conditions import skip_reason
 
     (clause,) = parse("If the tv is on, turn it off", defer=True)
-    assert skip_reason(clause, tv_env(True)) == ""
+    assert clause.opens == 1
+    assert skip_reason(clause, tv_env(True)) == ("", (True,))
     assert skip_reason(clause, tv_env(False)) == (
-        'the condition "the tv is on" does not hold when it is reached'
+        'the condition "the tv is on" does not hold when it is reached',
+        (False,),
     )
     (unknown,) = parse("When the water is boiling, add the ramen", defer=True)
-    assert skip_reason(unknown, tv_env(False)) == ""  # undecidable: carried out
+    assert skip_reason(unknown, tv_env(False)) == ("", (True,))  # undecidable: carried out
     (never,) = parse("Never open the fridge", defer=True)
-    assert skip_reason(never, tv_env(True)).startswith("the text says not to")
+    assert skip_reason(never, tv_env(True))[0].startswith("the text says not to")
+    # a branch's later clause keeps the decision made where the branch opened
+    first, later = parse("If the tv is off, turn it on, then bring the remote", defer=True)
+    assert (first.opens, later.opens) == (1, 0) and later.guards == first.guards
+    why, decided = skip_reason(first, tv_env(False))
+    assert not why and decided == (True,)
+    assert skip_reason(later, tv_env(True), decided) == ("", (True,))  # the TV is on by then
 
 
 @pytest.mark.parametrize(

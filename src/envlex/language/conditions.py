@@ -220,19 +220,31 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
     return found != condition.negated
 
 
-def skip_reason(clause: Clause, env: Environment) -> str:
-    """Why ``clause`` is not carried out in ``env``, or ``""``: the text says not to do it
-    (:attr:`Clause.negated`), or one of its guards (:attr:`Clause.guards`) is false in
-    ``env`` (a guard the evaluator cannot decide counts as holding, as when parsing)."""
-    if clause.negated:
-        return f'the text says not to ("{clause.sentence.strip()}")'
-    for cond in clause.guards:
+def skip_reason(
+    clause: Clause, env: Environment, decided: tuple[bool, ...] = ()
+) -> tuple[str, tuple[bool, ...]]:
+    """Why ``clause`` is not carried out in ``env`` (``""`` when it is), and the decisions of
+    the branches it lies in, outermost first.
+
+    A guard (:attr:`Clause.guards`) is decided where its branch opens
+    (:attr:`Clause.opens`): on ``env``, once; the branch's later clauses keep ``decided``, the
+    decisions so far (the previous clause's). An undecidable guard counts as holding, as when
+    parsing. A clause the text says not to do (:attr:`Clause.negated`) is skipped too."""
+    keep = len(clause.guards) - clause.opens
+    now = list(decided[:keep])
+    for cond in clause.guards[len(now) :]:
         try:
-            if default_condition_holds(cond, env) is False:
-                return f'the condition "{cond.text}" does not hold when it is reached'
+            holds = default_condition_holds(cond, env) is not False
         except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
-            continue
-    return ""
+            holds = True
+        now.append(holds)
+    out = tuple(now)
+    for cond, holds in zip(clause.guards, out, strict=True):
+        if not holds:
+            return f'the condition "{cond.text}" does not hold when it is reached', out
+    if clause.negated:
+        return f'the text says not to ("{clause.sentence.strip()}")', out
+    return "", out
 
 
 def branch_antecedent(cond: Condition) -> Description | None:

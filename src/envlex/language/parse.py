@@ -375,11 +375,13 @@ def reduce_graph(
     governing: Condition | None = None
     antecedent: Description | None = None  # the subject an anaphor of the branch refers to
     scopes: list[tuple[Condition, object]] = []  # deferred conditions and where each ends
+    fresh = 0  # scopes entered since the last clause: the next clause opens them
     seen: set[int] = set()
     while cur is not None and cur not in seen:
         seen.add(cur)
         while scopes and scopes[-1][1] == cur:  # the branch rejoins here
             scopes.pop()
+            fresh = min(fresh, len(scopes))
         data = graph.nodes[cur]
         succ = {d.get("label", "next"): v for _, v, d in graph.out_edges(cur, data=True)}
         kind = data.get("kind")
@@ -391,7 +393,8 @@ def reduce_graph(
                 clause = replace(clause, condition=governing)
                 governing = None
             if scopes:
-                clause = replace(clause, guards=tuple(c for c, _ in scopes))
+                clause = replace(clause, guards=tuple(c for c, _ in scopes), opens=fresh)
+            fresh = 0
             out.append(clause)
             cur = succ.get("next")
         elif kind == "until":
@@ -407,6 +410,7 @@ def reduce_graph(
             holds: bool | None = None
             if defer:
                 scopes.append((cond, succ.get("false")))
+                fresh += 1
             elif env is not None:
                 try:
                     holds = test(cond, env)

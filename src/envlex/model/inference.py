@@ -361,6 +361,7 @@ class _State:
     chosen: tuple[tuple[int, Scored], ...]  # (clause index, form) of satisfied clauses
     prev_form: LogicalForm | None
     recent: tuple[str, ...]
+    branches: tuple[bool, ...] = ()  # decisions of the branches the last clause lay in
 
 
 def infer(
@@ -390,8 +391,9 @@ def infer(
             prev_clause = clause
             continue
         for st in states:
-            why = skip_reason(clause, st.env)
-            if why:  # negated, or its branch is not taken here: no actions, no choice
+            why, branches = skip_reason(clause, st.env, st.branches)
+            st = replace(st, branches=branches)
+            if why:  # negated, or its branch is not taken: no actions, no choice
                 tr = clause_trace(clause, None, (), 0, 0, 0, 0, weights, known)
                 tr.extra["skipped"] = why
                 nxt.append(replace(st, traces=st.traces + (tr,)))
@@ -452,6 +454,7 @@ def infer(
                             ground if cfg.mention_recency else (),
                             cfg.recent,
                         ),
+                        branches,
                     )
                 )
             if not found:  # no satisfiable candidate: no actions, the next clause continues

@@ -126,6 +126,10 @@ class Clause:
     #: the parse leaves them to be decided on the environment the clause is reached in
     #: (``parse(..., defer=True)``): the clause is carried out only if none is false there.
     guards: tuple[Condition, ...] = ()
+    #: How many of the innermost guards open their branch at this clause: they are decided
+    #: here, once, and the branch's later clauses keep that decision ("if the TV is off, turn
+    #: it on, then bring the remote" brings it although the TV is on by then).
+    opens: int = 0
     #: The text says not to do it ("don't open the fridge"): it is not carried out.
     negated: bool = False
 
