@@ -11,7 +11,7 @@ word-matching evaluator that answers ``None`` (unknown) when it cannot tell.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from envlex.language.lexical import lemma
@@ -220,6 +220,18 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
     return found != condition.negated
 
 
+def decide(
+    condition: Condition,
+    env: Environment,
+    test: Callable[[Condition, Environment], bool | None] = default_condition_holds,
+) -> bool | None:
+    """``test(condition, env)``, with a failure of the evaluator read as ``None`` (unknown)."""
+    try:
+        return test(condition, env)
+    except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
+        return None
+
+
 def skip_reason(
     clause: Clause, env: Environment, decided: tuple[bool, ...] = ()
 ) -> tuple[str, tuple[bool, ...]]:
@@ -232,12 +244,7 @@ def skip_reason(
     parsing. A clause the text says not to do (:attr:`Clause.negated`) is skipped too."""
     keep = len(clause.guards) - clause.opens
     now = list(decided[:keep])
-    for cond in clause.guards[len(now) :]:
-        try:
-            holds = default_condition_holds(cond, env) is not False
-        except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
-            holds = True
-        now.append(holds)
+    now += [decide(cond, env) is not False for cond in clause.guards[len(now) :]]
     out = tuple(now)
     for cond, holds in zip(clause.guards, out, strict=True):
         if not holds:

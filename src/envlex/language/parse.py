@@ -38,6 +38,7 @@ import networkx as nx
 
 from envlex.language.conditions import (
     branch_antecedent,
+    decide,
     default_condition_holds,
     resolve_anaphors,
     subject_from_frame,
@@ -360,10 +361,11 @@ def reduce_graph(
     clause of a taken branch and each clause bounded by *until* carry the condition.
 
     ``defer``: no branch is decided here. Every branch is taken, and each clause in one
-    carries the conditions of the branches it lies in (``Clause.guards``), to be decided on
-    the environment the clause is reached in, after the clauses before it have acted (a
-    condition the text's own first clauses make true, "turn on the TV; if it is on, ...",
-    cannot be decided on the start environment).
+    carries the conditions of the branches it lies in (``Clause.guards``; the first clause of
+    a branch opens it, ``Clause.opens``), to be decided on the environment the branch is
+    reached in, after the clauses before it have acted (a condition the text's own first
+    clauses make true, "turn on the TV; if it is on, ...", cannot be decided on the start
+    environment).
 
     An anaphor that a branch's clauses use before naming anything else refers to the subject
     of a condition that opens the branch: "if the cup is dirty, wash it" washes the cup. (In
@@ -412,10 +414,7 @@ def reduce_graph(
                 scopes.append((cond, succ.get("false")))
                 fresh += 1
             elif env is not None:
-                try:
-                    holds = test(cond, env)
-                except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
-                    holds = None
+                holds = decide(cond, env, test)
             if holds is None or holds:
                 governing = cond
                 antecedent = None if after else branch_antecedent(cond)
@@ -445,8 +444,8 @@ def clauses_for(
 ) -> tuple[Clause, ...]:
     """The clauses of a VEIL-500 example from the ``corpus`` parse or ``envlex``'s parser.
 
-    The envlex parse leaves each branch condition to be decided where its clauses are
-    reached (``Clause.guards``, :func:`reduce_graph` with ``defer``), as ``envlex run`` does.
+    The envlex parse leaves each branch condition to be decided where its branch is reached
+    (``Clause.guards``, :func:`reduce_graph` with ``defer``), as ``envlex run`` does.
     """
     from envlex.errors import InputError
 

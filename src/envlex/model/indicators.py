@@ -127,7 +127,7 @@ def rank_context(
     derived: bool = False,
 ) -> RankContext:
     """The :class:`RankContext` of a clause in an environment whose true atoms are ``atoms``
-    (``described``: :func:`envlex.model.inference.described_objects`; ``derived``: the role
+    (``described``: :func:`envlex.model.features.described_objects`; ``derived``: the role
     family names an undescribed object by its tie to a described one)."""
     return RankContext(
         verb_key(clause.verb),

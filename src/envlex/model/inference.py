@@ -433,6 +433,9 @@ def infer(
                     )
                 acts = tuple(sol.actions)
                 run = comp.simulator.run(st.env, acts)
+                recent = recent_objects(st.actions + acts, cfg.recent)
+                if cfg.mention_recency:
+                    recent = mentioned_last(recent, cand.form, ground, cfg.recent)
                 tr = clause_trace(
                     clause, cand, acts, calls, explored, approx, len(ranked), weights, known
                 )
@@ -448,12 +451,7 @@ def infer(
                         st.traces + (tr,),
                         st.chosen + ((i, cand),),
                         cand.form,
-                        mentioned_last(
-                            recent_objects(st.actions + acts, cfg.recent),
-                            cand.form,
-                            ground if cfg.mention_recency else (),
-                            cfg.recent,
-                        ),
+                        recent,
                         branches,
                     )
                 )

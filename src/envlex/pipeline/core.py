@@ -74,7 +74,7 @@ def run_system(config: Mapping[str, Any]) -> str:
 
 def parse_text(text: str, env: Environment) -> list[Clause]:
     """envlex's parser: the clause sequence of ``text`` in ``env``, each branch condition
-    left to be decided where its clauses are reached (``Clause.guards``)."""
+    left to be decided where its branch is reached (``Clause.guards``)."""
     from envlex.language.parse import parse
 
     return list(parse(text, env, defer=True))

@@ -123,8 +123,8 @@ class Clause:
     #: Minutes of a "for N minutes" phrase, if any.
     duration: float | None = None
     #: The *if/when* conditions of every branch the clause lies in, outermost first, when
-    #: the parse leaves them to be decided on the environment the clause is reached in
-    #: (``parse(..., defer=True)``): the clause is carried out only if none is false there.
+    #: the parse leaves them to be decided on the environment each branch is reached in
+    #: (``parse(..., defer=True)``): the clause is carried out only if none is false.
     guards: tuple[Condition, ...] = ()
     #: How many of the innermost guards open their branch at this clause: they are decided
     #: here, once, and the branch's later clauses keep that decision ("if the TV is off, turn
