@@ -10,6 +10,7 @@ from envlex.planning import shaping
 from envlex.planning.shaping import (
     DEFAULT_STEPS,
     configured_steps,
+    drop_reopened,
     interleave_moves,
     open_containers,
     shape,
@@ -62,6 +63,32 @@ def test_open_containers_opens_before_and_closes_after() -> None:
     # the shaped plan still reaches what the planner's reached, up to Near atoms
     core = lambda e: {a for a in e.atoms if a.pred != "Near"}  # noqa: E731
     assert core(SIM.run(env, _acts(*out)).env) == core(SIM.run(env, plan).env)
+
+
+def test_a_door_closed_only_to_be_opened_again_stays_open() -> None:
+    # The goal wants the fridge open: the planner opens it after the grasp, and the closing
+    # that open_containers adds after the grasp would be undone right away.
+    env = _kitchen(atom("In", "Coke_1", "Fridge"))
+    plan = _acts("moveto Coke_1", "grasp Coke_1", "moveto Fridge", "open FridgeLeftDoor")
+    out = [str(a) for a in shape(env, plan, SIM, DEFAULT_STEPS)]
+    assert "close FridgeLeftDoor" not in out and out.count("open FridgeLeftDoor") == 1
+    assert out.index("open FridgeLeftDoor") < out.index("grasp Coke_1")
+    after = SIM.run(env, _acts(*out))
+    assert not after.inapplicable
+    assert after.env.holds([Literal(atom("state", "Fridge", "LeftDoorIsOpen"))])
+    assert after.env.holds([Literal(atom("Grasping", "Robot", "Coke_1"))])
+    # a door closed and left closed is kept
+    closed = _acts("moveto Fridge", "open FridgeLeftDoor", "close FridgeLeftDoor")
+    assert drop_reopened(env, closed, SIM) == tuple(closed)
+    # the pair is dropped wherever it is, and nothing else goes
+    pair = _acts("moveto Fridge", "open FridgeLeftDoor", "close FridgeLeftDoor")
+    pair += _acts("moveto Kettle", "open FridgeLeftDoor", "grasp Kettle")
+    assert [str(a) for a in drop_reopened(env, pair, SIM)] == [
+        "moveto Fridge",
+        "open FridgeLeftDoor",
+        "moveto Kettle",
+        "grasp Kettle",
+    ]
 
 
 def test_a_step_that_would_change_the_outcome_keeps_the_plan() -> None:

@@ -178,11 +178,8 @@ def open_containers(
     if new == acts:
         return acts
 
-    def core(e: Environment) -> frozenset:
-        return frozenset(a for a in e.atoms if a.pred != "Near")
-
     res = sim.run(env, new)
-    if res.inapplicable or core(res.env) != core(sim.run(env, acts).env):
+    if res.inapplicable or _core(res.env) != _core(sim.run(env, acts).env):
         return acts
     return new
 
@@ -229,6 +226,38 @@ def release_unasked(
     return acts
 
 
+def drop_reopened(
+    env: Environment, actions: Sequence[Action], sim: Simulator
+) -> tuple[Action, ...]:
+    """``actions`` without each ``close D`` that a later ``open D`` undoes, and that ``open``.
+
+    Shaping closes a door after taking something out or putting something in, as people do;
+    when the planner's plan opens that door again later (the goal wants it open), the pair
+    is two wasted actions ("grasp X, close D, open D"). A pair is dropped only when the plan
+    still runs and ends as it did but for ``Near`` atoms, which neither action touches."""
+    acts = tuple(actions)
+    if not any(a.name == "close" for a in acts):
+        return acts
+    final = _core(sim.run(env, acts).env)
+    i = 0
+    while i < len(acts):
+        act = acts[i]
+        reopen = Action("open", act.args)
+        j = next((k for k in range(i + 1, len(acts)) if acts[k] == reopen), None)
+        if act.name == "close" and j is not None:
+            new = (*acts[:i], *acts[i + 1 : j], *acts[j + 1 :])
+            res = sim.run(env, new)
+            if not res.inapplicable and _core(res.env) == final:
+                acts = new
+                continue
+        i += 1
+    return acts
+
+
+def _core(e: Environment) -> frozenset[Atom]:
+    return frozenset(a for a in e.atoms if a.pred != "Near")
+
+
 def check_steps(names: Sequence[str]) -> tuple[str, ...]:
     """``names`` as a tuple, or :class:`InputError` naming an unknown step."""
     unknown = [n for n in names if n not in STEPS and n not in (LEARNED_STYLE, RELEASE_UNASKED)]
@@ -250,7 +279,8 @@ def shape(
     goal: Iterable[Literal] | None = None,
 ) -> tuple[Action, ...]:
     """``actions`` rewritten by each named step in turn (``learned_style`` by ``style``, which
-    keeps ``goal``)."""
+    keeps ``goal``), then without the doors closed only to be opened again
+    (:func:`drop_reopened`)."""
     acts = tuple(actions)
     for name in steps:
         if name == LEARNED_STYLE:
@@ -263,7 +293,8 @@ def shape(
             acts = release_unasked(env, acts, simulator, goal)
         else:
             acts = STEPS[name](env, acts, simulator)
-    return acts
+    # A step may close a door that the planner's plan opens again later: drop both.
+    return drop_reopened(env, acts, simulator) if steps else acts
 
 
 #: The steps of ``data/envlex.toml``'s ``[planning] shaping`` (used when a configuration has no
