@@ -167,11 +167,31 @@ def test_a_condition_after_its_frame_asks_about_what_the_frame_names() -> None:
         ("give him some food", ["food"]),
         ("put them on the table", ["them", "table"]),  # the object, not a recipient
         ("collect them all into a neat stack", ["them", "neat stack"]),
+        ("turn on the tv for me", ["tv"]),  # the speaker, after "for" or "to"
+        ("bring it to me", ["it"]),
+        ("put enough food for us on the table", ["enough food", "table"]),
+        ("bring the cup to the table", ["cup", "table"]),
     ],
 )
 def test_a_recipient_pronoun_is_no_object(text: str, descriptions: list[str]) -> None:
     (out,) = parse(text)
     assert [d.text for d in out.descriptions] == descriptions
+
+
+@pytest.mark.parametrize(
+    ("text", "verb", "sentence"),
+    [
+        ("Could you please put the syrup in the fridge?", "put", "put the syrup in the fridge"),
+        ("Can u open the fridge", "open", "open the fridge"),
+        ("Please could you open the fridge", "open", "open the fridge"),
+        ("Would you mind turning on the tv?", "turn", "turning on the tv"),
+        ("Could you kindly fill the kettle", "fill", "fill the kettle"),
+        ("You should be able to open the fridge", "open", "open the fridge"),
+    ],
+)
+def test_a_request_is_read_as_its_verb(text: str, verb: str, sentence: str) -> None:
+    (out,) = parse(text)
+    assert (out.verb, out.sentence) == (verb, sentence)
 
 
 def test_skip_reason_decides_guards_on_the_environment_given() -> None:

@@ -144,6 +144,10 @@ def _head_word(word: str) -> str:
 RECIPIENTS = frozenset({"me", "us", "him", "her", "them"})
 
 
+#: The speakers, after "for" or "to": the person asking, whom no object of a home stands for.
+SPEAKERS = frozenset({"me", "us"})
+
+
 def _object_follows(word: str) -> bool:
     # "them all", "them both": the pronoun is the object, the quantifier floats after it
     return np_start(word) and word not in {"all", "both", "each", "it", "them"}
@@ -164,6 +168,9 @@ def _phrases(words: Sequence[str]) -> list[_NP]:
             break
         if w == "to" and i + 1 < n and strong_verb(words[i + 1]) and cur.words:
             break  # purpose clause: "toggle the tap to fill the pot"
+        if w in {"for", "to"} and i + 1 < n and words[i + 1] in SPEAKERS:
+            i += 2  # "turn on the tv for me", "bring the cup to us": no object in the home
+            continue
         if w in PREPOSITIONS or w == "to":
             rel = w
             if w == "next" and i + 1 < n and words[i + 1] == "to":

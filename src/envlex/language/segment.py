@@ -111,6 +111,9 @@ MODALS = frozenset(
     """should must will can could would need needs have has want wants try may might shall
     going gotta ought""".split()
 )
+#: Words between a subject or modal and the verb: "you should be able to", "would you
+#: please", "would you mind (turning)", "could you kindly".
+REQUEST_WORDS = frozenset({"to", "be", "able", "please", "also", "kindly", "mind"})
 RELATIVES = frozenset({"that", "which", "who", "where", "whose", "whom"})
 SENTENCE_END = frozenset({".", "!", "?", ";"})
 BREAKS = frozenset({",", ":", "(", ")", "[", "]", "|", '"', "-", "/", "…", "–", "—", "*"})
@@ -337,10 +340,12 @@ def _skip_fillers(words: Sequence[str]) -> int:
     while i < len(words) and (words[i] in FILLERS or not words[i][:1].isalnum()):
         i += 1
     j = i
-    if j < len(words) and words[j] in SUBJECTS:
+    if j + 1 < len(words) and words[j] in MODALS and words[j + 1] in SUBJECTS:
+        j += 2  # a request: "could you (please) put ...", "can u open ..."
+    elif j < len(words) and words[j] in SUBJECTS:
         j += 1
     k = j
-    while k < len(words) and words[k] in MODALS | {"to", "be", "able", "please", "also"}:
+    while k < len(words) and words[k] in MODALS | REQUEST_WORDS:
         k += 1
     if k > i and k < len(words) and (j > i or words[i] in MODALS):
         return k
