@@ -69,7 +69,8 @@ class InferenceConfig:
     max_planner_calls: int = 3
     keep_per_entry: int = 3  # best mappings kept per lexicon entry
     domain_top_k: int = 4  # objects per variable when instantiation must approximate
-    exact_limit: int = 500  # mappings enumerated exactly per entry; more: approximate
+    # mappings enumerated exactly per entry; more: approximate (500 before; docs/speed.md)
+    exact_limit: int = 50
     search_beam: int = 200
     search_rounds: int = 3
     search_max_candidates: int = 300  # conjunctions scored per search round (time budget)
