@@ -194,6 +194,13 @@ def test_a_request_is_read_as_its_verb(text: str, verb: str, sentence: str) -> N
     assert (out.verb, out.sentence) == (verb, sentence)
 
 
+def test_an_ordinal_numbering_a_step_is_no_frame() -> None:
+    text = "First, fill the mug with water. Second, microwave it. Third put it on the table"
+    assert verbs(parse(text)) == ["fill", "microwave", "put"]
+    (take,) = parse("Take the second cup")  # in a noun phrase it is no step
+    assert take.verb == "take"
+
+
 def test_skip_reason_decides_guards_on_the_environment_given() -> None:
     from envlex.language.conditions import skip_reason
 

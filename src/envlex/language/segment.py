@@ -106,6 +106,9 @@ ADVERBS = frozenset(
     directly only already just please completely fully nicely evenly securely tightly
     immediately really very then now back around some away thoroughly firmly as""".split()
 )
+#: Ordinals that number the steps of a text ("Second, microwave it"), skipped before a
+#: frame's verb only: in a noun phrase they stay ("the second cup").
+STEP_ORDINALS = frozenset({"second", "third", "fourth", "fifth"})
 SUBJECTS = frozenset({"you", "we", "i", "robot", "u"})
 MODALS = frozenset(
     """should must will can could would need needs have has want wants try may might shall
@@ -337,7 +340,9 @@ def _run_on_verb(before: Sequence[str], word: str, nxt: str) -> bool:
 def _skip_fillers(words: Sequence[str]) -> int:
     """Index of the first word after fillers and a subject/modal prefix ("you should")."""
     i = 0
-    while i < len(words) and (words[i] in FILLERS or not words[i][:1].isalnum()):
+    while i < len(words) and (
+        words[i] in FILLERS or words[i] in STEP_ORDINALS or not words[i][:1].isalnum()
+    ):
         i += 1
     j = i
     if j + 1 < len(words) and words[j] in MODALS and words[j + 1] in SUBJECTS:
