@@ -8,11 +8,18 @@ import numpy as np
 import pytest
 from test_inference import kitchen, lf
 
-from envlex.model.choice import by_expected_jaccard, expected_jaccard, softmax
+from envlex.model.choice import (
+    by_expected_jaccard,
+    expected_jaccard,
+    relation_first,
+    relation_targets,
+    softmax,
+)
 from envlex.model.features import N_FEATURES
 from envlex.model.inference import Scored
 from envlex.model.ranker import Reranker, SparseRanker
-from envlex.world.instruction import Clause, Description
+from envlex.world.environment import Literal, atom
+from envlex.world.instruction import Clause, Description, Relation
 
 FEATS = np.zeros(N_FEATURES)
 
@@ -73,3 +80,49 @@ def test_the_reranker_chooses_by_expected_jaccard_only_when_asked() -> None:
     # a cold softmax puts nearly all the mass on the best score: its form comes first again
     cold = Reranker(ranker, mbr=True, temperature=0.05)(clause, None, env, ranked)
     assert cold[0].form == ranked[0].form
+
+
+def _put_cup_on_table() -> Clause:
+    return Clause(
+        "put",
+        (Description("cup", "cup"), Description("table", "table")),
+        (Relation(0, 1, "on"),),
+    )
+
+
+def test_relation_targets_are_the_on_and_in_words_not_yet_true() -> None:
+    env = kitchen()  # the cup stands on the sink
+    clause = _put_cup_on_table()
+    described = {"Cup_1": "d0", "Table_1": "d1"}
+    assert relation_targets(clause, env, described) == [Literal(atom("On", "Cup_1", "Table_1"))]
+    # already true, an object no description names, or a walk ("to"): nothing asked
+    back = Clause("put", clause.descriptions[:1] + (Description("sink", "sink"),))
+    back = Clause("put", back.descriptions, (Relation(0, 1, "on"),))
+    assert relation_targets(back, env, {"Cup_1": "d0", "Sink_1": "d1"}) == []
+    assert relation_targets(clause, env, {"Cup_1": "d0"}) == []
+    walk = Clause("bring", clause.descriptions, (Relation(0, 1, "to"),))
+    assert relation_targets(walk, env, described) == []
+
+
+def test_relation_first_puts_the_forms_that_do_what_the_word_says_first() -> None:
+    env = kitchen()
+    clause = _put_cup_on_table()
+    described = {"Cup_1": "d0", "Table_1": "d1"}
+    ranked = [
+        _scored("(Grasping Robot Cup_1) & (Near Robot Table_1)", 0.0),
+        _scored("(Near Robot Table_1)", 0.0),
+        _scored("(On Cup_1 Table_1) & (Near Robot Table_1)", 0.0),
+        _scored("(On Cup_1 Table_1)", 0.0),
+    ]
+    out = relation_first(ranked, clause, env, described)
+    assert [c.form for c in out] == [ranked[i].form for i in (2, 3, 0, 1)]  # stable
+    # no candidate holds the literal: the order stays
+    assert relation_first(ranked[:2], clause, env, described) == ranked[:2]
+    names = ("va|put|+Grasping(Robot,x)",)
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([1.0]))
+    first = Reranker(ranker, mbr=True, relation_first=True)(
+        clause, None, env, ranked, described
+    )
+    assert first[0].form.postcondition >= {Literal(atom("On", "Cup_1", "Table_1"))}
+    plain = Reranker(ranker, mbr=True)(clause, None, env, ranked, described)
+    assert plain[0].form == ranked[0].form  # without the switch the held cup wins

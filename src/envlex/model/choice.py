@@ -15,12 +15,15 @@ higher score loses to one the rest of the mass supports.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
 
+from envlex.model.features import RELATION_PREDICATES
 from envlex.model.scored import Scored, rank_order
+from envlex.world.environment import Atom, Environment, Literal
+from envlex.world.instruction import Clause
 
 #: Candidates with less probability than this are left out of the expectation (they could
 #: change it by at most this much each, and they make it quadratic in the list's length).
@@ -62,3 +65,45 @@ def by_expected_jaccard(ranked: Sequence[Scored], temperature: float = 1.0) -> l
     util = expected_jaccard(ranked, temperature)
     order = sorted(range(len(ranked)), key=lambda i: (-util[i], rank_order(ranked[i])))
     return [replace(ranked[i], score=util[i]) for i in order]
+
+
+#: The predicates whose relation words a candidate is asked to honour by :func:`relation_first`:
+#: "on" and "in" words say where the object ends up; "to" and "near" ask only for a walk.
+PLACING = frozenset({"On", "In"})
+
+
+def relation_targets(
+    clause: Clause, env: Environment, described: Mapping[str, str]
+) -> list[Literal]:
+    """Per on/in relation word of ``clause`` between two described objects (``described``:
+    object → ``d<k>``, the best object of description k), the literal it asks for, unless it
+    holds in ``env`` already: "put the syrup *in* the fridge" → ``(In Syrup_1 Fridge)``."""
+    obj = {int(role[1:]): o for o, role in described.items() if role[1:].isdigit()}
+    out = []
+    for r in clause.relations:
+        pred = RELATION_PREDICATES.get(r.word.lower())
+        a, b = obj.get(r.left), obj.get(r.right)
+        if pred not in PLACING or a is None or b is None or a == b:
+            continue
+        atom = Atom(pred, (a, b))
+        if atom not in env.atoms:
+            out.append(Literal(atom))
+    return out
+
+
+def relation_first(
+    ranked: Sequence[Scored], clause: Clause, env: Environment, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that hold more of :func:`relation_targets` first (in
+    their order otherwise); unchanged when no candidate holds any. The ranking scores a
+    placing word as one indicator among many, and the expected-Jaccard choice favours the
+    forms most candidates share (walk there, pick it up), so "put the syrup in the fridge"
+    could end with the syrup held next to the fridge."""
+    targets = relation_targets(clause, env, described)
+    if not targets:
+        return list(ranked)
+    hits = [sum(t in c.form.postcondition for t in targets) for c in ranked]
+    if not any(hits):
+        return list(ranked)
+    order = sorted(range(len(ranked)), key=lambda i: -hits[i])  # stable: ties keep the order
+    return [ranked[i] for i in order]

@@ -28,6 +28,8 @@ class EnvlexParts:
     mbr_temperature: float = 1.0
     # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
     backoff_penalty: float = 0.0
+    # candidates that do what the clause's on/in words say (put X *in* Y: (In X Y)) first
+    relation_first: bool = False
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:

@@ -148,7 +148,9 @@ def make_envlex_system(
     if chosen.sparse_ranker:
         if model.ranker is None:
             raise InputError("the model has no sparse ranker (retrain it)")
-        system.comp.rerank = Reranker(model.ranker, chosen.mbr, chosen.mbr_temperature)
+        system.comp.rerank = Reranker(
+            model.ranker, chosen.mbr, chosen.mbr_temperature, chosen.relation_first
+        )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
     if chosen.backoff:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from envlex.model.choice import by_expected_jaccard
+from envlex.model.choice import by_expected_jaccard, relation_first
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import (
     ANY_VERB,
@@ -276,11 +276,13 @@ class Reranker:
 
     ``mbr``: the rescored candidates are then ordered by their expected Jaccard under the
     ranker's softmax at ``temperature`` (:func:`envlex.model.choice.by_expected_jaccard`),
-    not by score."""
+    not by score. ``relation_first``: then those that do what the clause's on/in words say
+    come first (:func:`envlex.model.choice.relation_first`), whichever ranker ordered them."""
 
     ranker: SparseRanker
     mbr: bool = False
     temperature: float = 1.0
+    relation_first: bool = False
 
     def __call__(
         self,
@@ -297,7 +299,14 @@ class Reranker:
             ranker = self.ranker.unseen if new_verb else None
             ctx = replace(ctx, verb=ANY_VERB)
         if ranker is None:
-            return ranked
-        rescored = [replace(c, score=ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked]
-        ordered = sorted(rescored, key=rank_order)
-        return by_expected_jaccard(ordered, self.temperature) if self.mbr else ordered
+            ordered = ranked
+        else:
+            rescored = [
+                replace(c, score=ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked
+            ]
+            ordered = sorted(rescored, key=rank_order)
+            if self.mbr:
+                ordered = by_expected_jaccard(ordered, self.temperature)
+        if self.relation_first:
+            ordered = relation_first(ordered, clause, env, described or {})
+        return ordered

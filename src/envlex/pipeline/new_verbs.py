@@ -74,6 +74,7 @@ def new_verbs(
         ranker=ranker,
         mbr=mbr,
         mbr_temperature=parts.mbr_temperature,
+        relation_first=ranker and parts.relation_first,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
