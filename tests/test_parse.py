@@ -201,6 +201,46 @@ def test_an_ordinal_numbering_a_step_is_no_frame() -> None:
     assert take.verb == "take"
 
 
+@pytest.mark.parametrize(
+    ("text", "verb", "particles", "heads_"),
+    [
+        ("Make sure the tv is off", "turn", ("off",), ["tv"]),
+        ("make sure the TV is turned on", "turn", ("on",), ["tv"]),
+        ("Ensure that the fridge is closed", "close", (), ["fridge"]),
+        ("make sure the stove is not on", "turn", ("off",), ["stove"]),
+        ("Make sure the mug is in the sink", "put", (), ["mug", "sink"]),
+    ],
+)
+def test_make_sure_is_the_action_that_brings_the_state_about(
+    text: str, verb: str, particles: tuple[str, ...], heads_: list[str]
+) -> None:
+    (out,) = parse(text, defer=True)
+    assert (out.verb, out.particles, heads(out)) == (verb, particles, heads_)
+    (guard,) = out.guards
+    assert guard.kind == "unless" and out.opens == 1 and out.sentence == text
+
+
+def test_make_sure_is_skipped_when_the_state_holds_already() -> None:
+    from envlex.language.conditions import skip_reason
+
+    (clause,) = parse("Make sure the tv is off", defer=True)
+    assert skip_reason(clause, tv_env(True))[0] == ""
+    assert skip_reason(clause, tv_env(False))[0] == (
+        '"the tv is off" holds already when it is reached'
+    )
+    assert parse("Make sure the tv is off", tv_env(False)) == []
+    assert verbs(parse("Make sure the tv is off", tv_env(True))) == ["turn"]
+    # an action, not a state: its own frame; "make sure" alone is no frame
+    assert verbs(parse("Make sure you take the remote")) == ["take"]
+    assert verbs(parse("Make sure to close the fridge")) == ["close"]
+    assert verbs(parse("Make the bed")) == ["make"]
+
+
+def test_unless_takes_its_branch_when_the_condition_does_not_hold() -> None:
+    assert verbs(parse("Unless the tv is on, turn it on", tv_env(False))) == ["turn"]
+    assert parse("Unless the tv is on, turn it on", tv_env(True)) == []
+
+
 def test_skip_reason_decides_guards_on_the_environment_given() -> None:
     from envlex.language.conditions import skip_reason
 

@@ -115,6 +115,20 @@ def test_a_branch_is_decided_where_its_clauses_are_reached(demo_model_file: Path
     assert report_json(alone)["clauses"][0]["skipped"]
 
 
+def test_make_sure_acts_only_when_the_state_does_not_hold(demo_model_file: Path) -> None:
+    from envlex.pipeline.report import EXIT_OK, format_report
+
+    pipe = Pipeline.from_config(model=demo_model_file)
+    env = read_environment_file(ENV_FILE)  # the TV is off
+    rep = pipe.run("Make sure the TV is off", env)
+    (only,) = rep.clauses
+    assert only.clause.verb == "turn" and only.clause.particles == ("off",)
+    assert only.skipped and not rep.actions and rep.exit_status == EXIT_OK
+    assert 'skipped: "the tv is off" holds already when it is reached' in format_report(rep)
+    on = pipe.run("Make sure the TV is on", env)
+    assert not on.clauses[0].skipped and on.clauses[0].grounded
+
+
 def test_a_clause_the_text_says_not_to_do_is_not_carried_out(demo_model_file: Path) -> None:
     from envlex.pipeline.report import format_report
 

@@ -156,6 +156,8 @@ def parse_condition(kind: str, words: Sequence[str]) -> Condition:
         pred = lemma(pred_words[-1], "v") if pred_words else ""
         obj = _description(rest[cut + 1 :]) if cut < len(rest) else None
         rel = rest[cut] if cut < len(rest) and obj is not None else ""
+        if pred in {"turn", "switch"} and obj is None and rest[cut : cut + 1] == ["on"]:
+            pred = "on"  # "the tv is turned on" (off is no preposition: "turned off" is "off")
         return Condition(kind, text, subj, pred, obj, rel, negated)
     # SUBJ VERB [OBJ]: the verb is the first word after a noun phrase that morphy reads as
     # an inflected verb ("boils", "reaches") or that follows a pronoun subject.
@@ -225,11 +227,16 @@ def decide(
     env: Environment,
     test: Callable[[Condition, Environment], bool | None] = default_condition_holds,
 ) -> bool | None:
-    """``test(condition, env)``, with a failure of the evaluator read as ``None`` (unknown)."""
+    """Whether the branch of ``condition`` is taken in ``env``: ``test(condition, env)``, or
+    its opposite for an *unless* ("unless the tv is on, turn it on"), with a failure of the
+    evaluator read as ``None`` (unknown)."""
     try:
-        return test(condition, env)
+        holds = test(condition, env)
     except Exception:  # noqa: BLE001 - an evaluator failure means "unknown"
         return None
+    if holds is None or condition.kind != "unless":
+        return holds
+    return not holds
 
 
 def skip_reason(
@@ -247,6 +254,8 @@ def skip_reason(
     now += [decide(cond, env) is not False for cond in clause.guards[len(now) :]]
     out = tuple(now)
     for cond, holds in zip(clause.guards, out, strict=True):
+        if not holds and cond.kind == "unless":
+            return f'"{cond.text}" holds already when it is reached', out
         if not holds:
             return f'the condition "{cond.text}" does not hold when it is reached', out
     if clause.negated:
@@ -287,3 +296,61 @@ def resolve_anaphors(clause: Clause, antecedent: Description) -> tuple[Clause, D
             return replace(clause, descriptions=tuple(descs)), None
         descs[k] = antecedent
     return replace(clause, descriptions=tuple(descs)), antecedent
+
+
+#: What a "make sure X is P" asks the robot to do, by the predicate P: a verb and a particle.
+#: A spatial predicate with an object ("make sure the cup is in the sink") is a "put".
+ACHIEVING_VERBS: dict[str, tuple[str, str]] = {
+    "on": ("turn", "on"),
+    "off": ("turn", "off"),
+    "open": ("open", ""),
+    "close": ("close", ""),
+    "closed": ("close", ""),
+    "shut": ("close", ""),
+    "full": ("fill", ""),
+    "fill": ("fill", ""),
+    "empty": ("empty", ""),
+    "clean": ("wash", ""),
+    "wash": ("wash", ""),
+    "hot": ("heat", ""),
+    "warm": ("heat", ""),
+    "heat": ("heat", ""),
+    "boil": ("boil", ""),
+}
+_PLACING = frozenset({"in", "into", "inside", "on", "onto"})
+#: The predicate a negated one means: "make sure the stove is not on" turns it off.
+_OPPOSITES = {"on": "off", "off": "on", "open": "close", "closed": "open", "empty": "fill"}
+
+
+def achieving_frame(
+    verb: str, args: Sequence[str]
+) -> tuple[str, list[str], Condition | None] | None:
+    """A frame that asks for a state rather than an action, read as the action that brings
+    the state about and the state it brings: "make sure the tv is off" → ``turn`` with the
+    words "the tv off", and the condition "the tv is off" (of kind ``unless``: the frame is
+    carried out unless it already holds). Also "ensure (that) ...". ``None`` for any other
+    frame, or a state no verb of :data:`ACHIEVING_VERBS` brings about. "Make sure you take
+    the mug" (or "to take") is the frame "take the mug", with no condition."""
+    words = list(args)
+    if verb == "make" and words[:1] == ["sure"]:
+        words = words[1:]
+    elif verb != "ensure":
+        return None
+    if words[:1] == ["that"]:
+        words = words[1:]
+    if words[:1] in (["you"], ["to"]) and len(words) > 1:
+        return lemma(words[1], "v"), words[2:], None
+    cond = parse_condition("unless", words)
+    subj = cond.subject
+    predicate = _OPPOSITES.get(cond.predicate, "") if cond.negated else cond.predicate
+    if subj is None or not predicate:
+        return None
+    subject = [subj.head] if subj.anaphor else ["the", *subj.modifiers, subj.head]
+    if cond.relation in _PLACING and cond.obj is not None:
+        place = [cond.relation, "the", *cond.obj.modifiers, cond.obj.head]
+        return "put", [*subject, *place], cond
+    found = ACHIEVING_VERBS.get(predicate)
+    if found is None or cond.obj is not None:
+        return None
+    act, particle = found
+    return act, [*subject, *([particle] if particle else [])], cond

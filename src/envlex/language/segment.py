@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-from envlex.language.conditions import parse_condition
+from envlex.language.conditions import achieving_frame, parse_condition
 from envlex.language.lexical import lemma, wordnet
 from envlex.world.instruction import BRANCHING, PRONOUNS, TEMPORAL, Condition
 
@@ -464,6 +464,14 @@ def sentence_items(sentence: Sequence[str]) -> list[FrameItem | CondItem]:
             list(surface[said if negated and idx == start else start :]),
             negated and idx == start,
         )
+        if fr.verb == "make" and fr.args in (["sure"], ["sure", "that"]):
+            continue  # "make sure to close the fridge": the frame is "close the fridge"
         items.append(fr)
         last = fr
+        achieving = None if fr.negated else achieving_frame(fr.verb, fr.args)
+        if achieving is not None:  # "make sure the tv is off": turn it off, unless it is
+            fr.verb, fr.args, cond = achieving
+            fr.surface_verb = fr.verb
+            if cond is not None:
+                items.append(CondItem(cond, preposed=False))
     return items
