@@ -470,8 +470,8 @@ def sentence_items(sentence: Sequence[str]) -> list[FrameItem | CondItem]:
         last = fr
         achieving = None if fr.negated else achieving_frame(fr.verb, fr.args)
         if achieving is not None:  # "make sure the tv is off": turn it off, unless it is
-            fr.verb, fr.args, cond = achieving
+            fr.verb, fr.args, state = achieving
             fr.surface_verb = fr.verb
-            if cond is not None:
-                items.append(CondItem(cond, preposed=False))
+            if state is not None:
+                items.append(CondItem(state, preposed=False))
     return items
