@@ -241,10 +241,8 @@ def drop_reopened(
     final = _core(sim.run(env, acts).env)
     i = 0
     while i < len(acts):
-        act = acts[i]
-        reopen = Action("open", act.args)
-        j = next((k for k in range(i + 1, len(acts)) if acts[k] == reopen), None)
-        if act.name == "close" and j is not None:
+        j = _reopening(acts, i)
+        if j is not None:
             new = (*acts[:i], *acts[i + 1 : j], *acts[j + 1 :])
             res = sim.run(env, new)
             if not res.inapplicable and _core(res.env) == final:
@@ -252,6 +250,14 @@ def drop_reopened(
                 continue
         i += 1
     return acts
+
+
+def _reopening(acts: Sequence[Action], i: int) -> int | None:
+    """The index of the first ``open D`` after ``acts[i]`` when that is a ``close D``."""
+    if acts[i].name != "close":
+        return None
+    reopen = Action("open", acts[i].args)
+    return next((k for k in range(i + 1, len(acts)) if acts[k] == reopen), None)
 
 
 def _core(e: Environment) -> frozenset[Atom]:
