@@ -18,7 +18,9 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   category, ..., fit on the candidates of every training text) instead of the 16 CRF weights;
 * ``mbr`` — with the sparse ranker, the candidate of highest expected Jaccard with the others
   under the ranker's softmax is tried first (:mod:`envlex.model.choice`), not the one of
-  highest score.
+  highest score;
+* ``relation_first`` — then the candidates that hold what the clause's on/in words ask for
+  come first (:func:`envlex.model.choice.relation_first`; off).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
