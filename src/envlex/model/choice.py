@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from envlex.model.features import RELATION_PREDICATES
+from envlex.model.features import relation_pairs
 from envlex.model.scored import Scored, rank_order
 from envlex.world.environment import Atom, Environment, Literal
 from envlex.world.instruction import Clause
@@ -80,12 +80,10 @@ def relation_targets(
     holds in ``env`` already: "put the syrup *in* the fridge" → ``(In Syrup_1 Fridge)``."""
     obj = {int(role[1:]): o for o, role in described.items() if role[1:].isdigit()}
     out = []
-    for r in clause.relations:
-        pred = RELATION_PREDICATES.get(r.word.lower())
-        a, b = obj.get(r.left), obj.get(r.right)
-        if pred not in PLACING or a is None or b is None or a == b:
+    for target in relation_pairs(clause, obj.get):
+        if target is None or target[0] not in PLACING or target[1][0] == target[1][1]:
             continue
-        atom = Atom(pred, (a, b))
+        atom = Atom(*target)
         if atom not in env.atoms:
             out.append(Literal(atom))
     return out

@@ -35,7 +35,7 @@ system switches them off. The statistics come from the fit split only
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -156,16 +156,7 @@ class ClauseContext:
         """Per relation word with a predicate: the positive atom (predicate, arguments) that
         matches it between the two descriptions' best objects (``None`` when one is unknown)."""
         if self._targets is None:
-            nd = len(self.clause.descriptions)
-            out: list[tuple[str, tuple[str, str]] | None] = []
-            for r in self.clause.relations:
-                if r.word not in RELATION_PREDICATES:
-                    continue
-                a = self.best(r.left) if r.left < nd and r.right < nd else None
-                b = self.best(r.right) if a is not None else None
-                pair = (a, b) if a is not None and b is not None else None
-                out.append(None if pair is None else (RELATION_PREDICATES[r.word], pair))
-            self._targets = out
+            self._targets = relation_pairs(self.clause, self.best)
         return self._targets
 
     def rho(self, d: int, obj: str) -> float:
@@ -179,6 +170,24 @@ class ClauseContext:
         if d not in self._best:
             self._best[d] = self.grounder.best(self.clause.descriptions[d], self.env, self.gctx)
         return self._best[d]
+
+
+def relation_pairs(
+    clause: Clause, best: Callable[[int], str | None]
+) -> list[tuple[str, tuple[str, str]] | None]:
+    """Per relation word of ``clause`` with a predicate (:data:`RELATION_PREDICATES`): the
+    predicate and the objects ``best`` gives the two descriptions it links, ``None`` when
+    either has none."""
+    nd = len(clause.descriptions)
+    out: list[tuple[str, tuple[str, str]] | None] = []
+    for r in clause.relations:
+        if r.word not in RELATION_PREDICATES:
+            continue
+        a = best(r.left) if r.left < nd and r.right < nd else None
+        b = best(r.right) if a is not None else None
+        pair = (a, b) if a is not None and b is not None else None
+        out.append(None if pair is None else (RELATION_PREDICATES[r.word], pair))
+    return out
 
 
 def described_objects(cc: ClauseContext) -> dict[str, str]:

@@ -236,13 +236,12 @@ def drop_reopened(
     is two wasted actions ("grasp X, close D, open D"). A pair is dropped only when the plan
     still runs and ends as it did but for ``Near`` atoms, which neither action touches."""
     acts = tuple(actions)
-    if not any(a.name == "close" for a in acts):
-        return acts
-    final = _core(sim.run(env, acts).env)
+    final: frozenset[Atom] | None = None  # simulated only once a pair is found
     i = 0
     while i < len(acts):
         j = _reopening(acts, i)
         if j is not None:
+            final = final if final is not None else _core(sim.run(env, acts).env)
             new = (*acts[:i], *acts[i + 1 : j], *acts[j + 1 :])
             res = sim.run(env, new)
             if not res.inapplicable and _core(res.env) == final:
