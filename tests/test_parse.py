@@ -343,7 +343,7 @@ def test_default_condition_holds() -> None:
 
 
 def test_sentence_ends_join_to_the_next_sentence() -> None:
-    g = parse_graph("Take the cup. Put it in the sink! Open the fridge")
+    g = parse_graph("Take the cup. Put it in the sink! Wash the plate")
     frames = sorted(n for n, d in g.nodes(data=True) if d["kind"] == "frame")
     assert [g.nodes[n]["sentence"] for n in frames] == [0, 1, 2]
     assert all(g.has_edge(a, b) for a, b in zip(frames, frames[1:], strict=False))

@@ -17,6 +17,7 @@ from dataclasses import replace
 from envlex.language.lexical import lemma
 from envlex.world.environment import Environment, category_of
 from envlex.world.instruction import PRONOUNS, Clause, Condition, Description
+from envlex.world.naming import switches_of
 
 _AUX = frozenset(
     {
@@ -206,8 +207,14 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
     ]
     if not cands:
         return None
+    if subj.modifiers:  # "the fridge door": the doors of the fridge, if any
+        named = [c for c in cands if any(m.lower() in c.lower() for m in subj.modifiers)]
+        cands = named or cands
     if condition.predicate == "exist" and not condition.relation:
         return not condition.negated
+    switched = _switched(condition.predicate, cands, env) if condition.obj is None else None
+    if switched is not None:
+        return switched != condition.negated
     keys = _STATE_WORDS.get(condition.predicate)
     if keys is None:
         word = condition.predicate.lower()
@@ -220,6 +227,33 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
     if condition.predicate in _NEGATIVE:
         found = not found
     return found != condition.negated
+
+
+#: Predicate words a switch or door decides: the kinds of control, and whether the word
+#: means the state is unset ("the stove is off": no burner of it is lit).
+_SWITCH_WORDS: dict[str, tuple[frozenset[str], bool]] = {
+    "on": (frozenset({"knob", "button"}), False),
+    "off": (frozenset({"knob", "button"}), True),
+    "open": (frozenset({"door"}), False),
+    "close": (frozenset({"door"}), True),
+    "closed": (frozenset({"door"}), True),
+    "shut": (frozenset({"door"}), True),
+}
+
+
+def _switched(predicate: str, cands: Sequence[str], env: Environment) -> bool | None:
+    """Whether ``predicate`` holds of ``cands`` by the states their controls set (any of them
+    on or open), ``None`` when the word is no switch word or no candidate has such a control
+    (the wiring, not a state name, says what "on" means: a stove is on when a burner is lit)."""
+    found = _SWITCH_WORDS.get(predicate)
+    if found is None:
+        return None
+    kinds, unset = found
+    wiring = switches_of(env)
+    controls = [sw for c in cands for sw in wiring.get(c, ()) if sw.kind in kinds]
+    if not controls:
+        return None
+    return any(sw.state in env.states(sw.device) for sw in controls) != unset
 
 
 def decide(
@@ -354,3 +388,42 @@ def achieving_frame(
         return None
     act, particle = found
     return act, [*subject, *([particle] if particle else [])], cond
+
+
+#: Frames that set a switch or a door, by verb: the state each asks for ("" for turn and
+#: switch: their particle says it).
+_SETTING_VERBS = {
+    "turn": "",
+    "switch": "",
+    "power": "",
+    "open": "open",
+    "close": "closed",
+    "shut": "closed",
+}
+
+
+def implied_condition(verb: str, args: Sequence[str]) -> Condition | None:
+    """What a frame that sets a switch or door leaves alone, as an *unless* condition: "turn
+    off the tv" is carried out unless the tv is off when it is reached, "open the fridge"
+    unless the fridge is open (an order to bring about what holds already asks for nothing).
+    ``None`` unless the frame's words are one plain description of an object, and for
+    *turn*/*switch*/*power* one particle on or off."""
+    state = _SETTING_VERBS.get(verb)
+    if state is None:
+        return None
+    words = list(args)
+    if not state:
+        parts = [w for w in words if w in {"on", "off"}]
+        if len(parts) != 1 or words.index(parts[0]) not in (0, len(words) - 1):
+            return None
+        state = parts[0]
+        words.remove(state)
+    if not words or len(words) > 4 or any(not w.isalpha() or w in _NOT_PLAIN for w in words):
+        return None
+    subj = _description(words)
+    if subj is None or subj.head in PRONOUNS or subj.head in _PEOPLE:
+        return None
+    return parse_condition("unless", [*words, "is", state])
+
+
+_NOT_PLAIN = _PREPS | {"and", "or", "but", "then", "all", "everything", "both", "each"}

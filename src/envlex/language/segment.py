@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-from envlex.language.conditions import achieving_frame, parse_condition
+from envlex.language.conditions import achieving_frame, implied_condition, parse_condition
 from envlex.language.lexical import lemma, wordnet
 from envlex.world.instruction import BRANCHING, PRONOUNS, TEMPORAL, Condition
 
@@ -474,4 +474,13 @@ def sentence_items(sentence: Sequence[str]) -> list[FrameItem | CondItem]:
             fr.surface_verb = fr.verb
             if state is not None:
                 items.append(CondItem(state, preposed=False))
+    for k in range(len(items) - 1, -1, -1):  # "turn off the tv": unless it is off already
+        item, after = items[k], items[k + 1 : k + 2]
+        if not isinstance(item, FrameItem) or item.negated:
+            continue
+        if after and isinstance(after[0], CondItem) and not after[0].preposed:
+            continue  # its own condition ("... if it is on", "make sure ...") says when
+        implied = implied_condition(item.verb, item.args)
+        if implied is not None:
+            items.insert(k + 1, CondItem(implied, preposed=False))
     return items

@@ -398,6 +398,41 @@ def static_facts(env: Environment) -> frozenset[Atom]:
     return frozenset(Atom(t[0], t[1:]) for t in naming(env).statics)
 
 
+@dataclass(frozen=True)
+class Switch:
+    """One control of the wiring: a knob, button or door ``part`` that sets ``state`` on
+    ``device`` (``kind`` is ``knob``, ``button`` or ``door``)."""
+
+    kind: str
+    part: str
+    device: str
+    state: str
+
+
+def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
+    """The controls each object has a say in, by VEIL name: its own knobs, buttons and doors
+    (as host or as the device they set), for a part the part's own control, and for a burner
+    the knob that lights it. What "the stove is on" or "the fridge door is open" means in
+    ``env``, read off the wiring."""
+    return _switches(tuple((o.name, o.affordances) for o in env.objects))
+
+
+@lru_cache(maxsize=256)
+def _switches(objs: tuple) -> Mapping[str, tuple[Switch, ...]]:
+    affs = dict(objs)
+    out: dict[str, list[Switch]] = {}
+    for fact in _wiring(tuple(affs), affs):
+        if fact[0] not in ("knob", "button", "door"):
+            continue
+        part, host, device, state = fact[1:]
+        sw = Switch(fact[0], part, device, state)
+        burner = re.fullmatch(r"(\w+Fire)(\d+)", state)  # the state StoveFire2 lights StoveFire_2
+        lit = f"{burner.group(1)}_{burner.group(2)}" if burner else ""
+        for name in dict.fromkeys((part, host, device, *([lit] if lit in affs else []))):
+            out.setdefault(name, []).append(sw)
+    return {k: tuple(v) for k, v in out.items()}
+
+
 # --------------------------------------------------------------------------- actions
 
 
