@@ -126,3 +126,37 @@ def test_relation_first_puts_the_forms_that_do_what_the_word_says_first() -> Non
     assert first[0].form.postcondition >= {Literal(atom("On", "Cup_1", "Table_1"))}
     plain = Reranker(ranker, mbr=True)(clause, None, env, ranked, described)
     assert plain[0].form == ranked[0].form  # without the switch the held cup wins
+
+
+def test_number_agreement_puts_the_forms_with_more_of_a_kind_than_named_last() -> None:
+    from envlex.model.choice import number_agreement
+
+    def take(head: str) -> Clause:
+        return Clause("take", (Description(head, head, ()),), (), f"take the {head}")
+
+    described = {"Book_1": "d0"}
+    ranked = [
+        _scored("(Grasping Robot Book_1) & (Grasping Robot Book_2)", 1.0),
+        _scored("(Grasping Robot Book_1) & (Near Robot Shelf_1)", 0.5),
+        _scored("(Grasping Robot Book_2) & (Grasping Robot Book_3)", 0.2),
+        _scored("(Near Robot Book_1)", 0.1),
+    ]
+    out = number_agreement(ranked, take("book"), described)
+    assert [c.form for c in out] == [ranked[i].form for i in (1, 3, 0, 2)]  # stable
+    # "the books", "them": any number of books
+    assert number_agreement(ranked, take("books"), described) == ranked
+    assert number_agreement(ranked, take("them"), described) == ranked
+    # two descriptions of the kind name two ("put the book beside the other book")
+    two = Clause("put", (Description("book", "book", ()),) * 2, (), "put the book by the book")
+    assert number_agreement(ranked, two, {"Book_1": "d0", "Book_2": "d1"}) == ranked
+    # every candidate has too many, or none: the order stays
+    assert number_agreement([ranked[0], ranked[2]], take("book"), described) == [
+        ranked[0],
+        ranked[2],
+    ]
+    names = ("va|take|+Grasping(Robot,x)",)
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([1.0]))
+    env = kitchen()
+    on = Reranker(ranker, agree_number=True)(take("book"), None, env, ranked, described)
+    off = Reranker(ranker)(take("book"), None, env, ranked, described)
+    assert on[0].form == ranked[1].form and off[0].form == ranked[0].form

@@ -46,8 +46,10 @@ from envlex.language.name_match import (
     category_score,
     desc_words,
     name_words,
+    split_camel,
     state_score,
     wordnet_score,
+    wordnet_similarity,
 )
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Environment, category_of
@@ -226,6 +228,31 @@ class Grounder:
         """The object of highest ρ, or ``None`` when no object has any evidence."""
         ranked = self.rank(desc, env, ctx)
         return ranked[0][0] if ranked and ranked[0][1] > EPSILON else None
+
+    @cached_property
+    def known_categories(self) -> tuple[str, ...]:
+        """The object categories of the training homes (those the alignment has seen)."""
+        return tuple(sorted({c for row in self.alignment.table.values() for c in row}))
+
+    def absent(self, desc: Description, env: Environment) -> str | None:
+        """The category of the training homes that ``desc`` names when no object of ``env``
+        matches it by name, state or WordNet synonymy or hyponymy ("the remote" in a home
+        without one), else ``None``. A word no category's name holds ("movie", "food") is
+        not absent: the alignment may still know what it means (a movie is a CD)."""
+        if desc.anaphor:
+            return None
+        d = desc_words(desc)
+        for o in env.objects:  # a WordNet kinship below 0.5 is only Wu-Palmer relatedness
+            category, state, kin = self.features(desc, o.name, env)[:3]
+            if category > 0 or state > 0 or kin >= 0.5:
+                return None
+        held = {
+            w for states in _object_states(env).values() for s in states for w in split_camel(s)
+        }
+        if any(wordnet_similarity(d.head, w) >= 0.5 for w in held):
+            return None  # "a drink" where a mug holds coffee
+        named = (c for c in self.known_categories if category_score(d, name_words(c)) >= 0.8)
+        return next(named, None)
 
     # ---------------------------------------------------------------- saving
 

@@ -22,7 +22,8 @@ import numpy as np
 
 from envlex.model.features import relation_pairs
 from envlex.model.scored import Scored, rank_order
-from envlex.world.environment import Atom, Environment, Literal
+from envlex.semantics.search import plural
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 from envlex.world.instruction import Clause
 
 #: Candidates with less probability than this are left out of the expectation (they could
@@ -104,4 +105,36 @@ def relation_first(
     if not any(hits):
         return list(ranked)
     order = sorted(range(len(ranked)), key=lambda i: -hits[i])  # stable: ties keep the order
+    return [ranked[i] for i in order]
+
+
+def number_agreement(
+    ranked: Sequence[Scored], clause: Clause, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that involve more objects of a described kind than the
+    text names last (in their order otherwise); unchanged when every candidate or none does.
+    "Take the book" names one book: an entry learned from "take out the books" maps its
+    second book to the home's other one, and both would be taken. A plural description
+    ("the books") or an anaphor allows any number of its kind."""
+    allowed: dict[str, float] = {}
+    for obj, role in described.items():
+        k = int(role[1:]) if role[1:].isdigit() else -1
+        if not 0 <= k < len(clause.descriptions):
+            continue
+        d = clause.descriptions[k]
+        many = d.anaphor or plural(d)
+        kind = category_of(obj)
+        allowed[kind] = float("inf") if many else allowed.get(kind, 0.0) + 1
+    if not allowed:
+        return list(ranked)
+
+    def over(c: Scored) -> bool:
+        objs = {x for lit in c.form.postcondition for x in lit.atom.args if x != ROBOT}
+        kinds = [category_of(x) for x in objs]
+        return any(kinds.count(k) > n for k, n in allowed.items())
+
+    flags = [over(c) for c in ranked]
+    if all(flags) or not any(flags):
+        return list(ranked)
+    order = sorted(range(len(ranked)), key=lambda i: flags[i])  # stable: ties keep the order
     return [ranked[i] for i in order]

@@ -30,6 +30,11 @@ class EnvlexParts:
     backoff_penalty: float = 0.0
     # candidates that do what the clause's on/in words say (put X *in* Y: (In X Y)) first
     relation_first: bool = False
+    # a clause whose object is a kind of thing this home lacks ("grab the remote") is skipped
+    skip_absent: bool = True
+    # candidates with more objects of a described kind than the text names ("take the book":
+    # both books) last
+    number_agreement: bool = False
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -70,6 +75,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-realign": "realign",
     "envlex-ranker": "sparse_ranker",
     "envlex-mbr": "mbr",
+    "envlex-absent": "skip_absent",
 }
 
 
@@ -93,6 +99,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "realign": "re-aligned training clauses",
         "sparse_ranker": "the sparse ranker (16 features only)",
         "mbr": "the expected-Jaccard choice",
+        "skip_absent": "skipping what the home lacks",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

@@ -20,7 +20,9 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   under the ranker's softmax is tried first (:mod:`envlex.model.choice`), not the one of
   highest score;
 * ``relation_first`` — then the candidates that hold what the clause's on/in words ask for
-  come first (:func:`envlex.model.choice.relation_first`; off).
+  come first (:func:`envlex.model.choice.relation_first`; off);
+* ``skip_absent`` — a clause whose first description names a kind of thing the home lacks
+  is not carried out (:class:`AbsentObject`; on).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -35,7 +37,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from envlex.errors import InputError
 from envlex.model.envlex_parts import (
@@ -56,6 +58,7 @@ from envlex.protocols import Grounder, Planner, Simulator
 from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 from envlex.semantics.logical_form import LogicalForm
 from envlex.world.environment import Environment
+from envlex.world.instruction import Clause, Description
 
 __all__ = [
     "ABLATIONS",
@@ -112,6 +115,31 @@ class Realizer:
         )
 
 
+@runtime_checkable
+class AbsenceTest(Protocol):
+    """A grounder that can tell a description names a kind of thing the home lacks."""
+
+    def absent(self, desc: Description, env: Environment) -> str | None:
+        """The category ``desc`` names when no object of ``env`` matches it, else ``None``."""
+        ...
+
+
+@dataclass(frozen=True)
+class AbsentObject:
+    """``Components.skip``: a clause whose first description names a kind of thing that this
+    home lacks ("grab the remote" where there is none) is not carried out; choosing among
+    the other objects would only move something the text does not mention."""
+
+    grounder: AbsenceTest
+
+    def __call__(self, clause: Clause, env: Environment) -> str:
+        """Why ``clause`` is skipped in ``env``, or ``""``."""
+        if not clause.descriptions or self.grounder.absent(clause.descriptions[0], env) is None:
+            return ""
+        text = clause.descriptions[0].text
+        return f'there is no "{text}" here (no object\'s name, state or WordNet sense matches it)'
+
+
 def learned_shaping(configured: tuple[str, ...]) -> tuple[str, ...]:
     """The envlex system's plan shaping: the learned style in place of the hand steps, then
     :data:`~envlex.planning.shaping.RELEASE_UNASKED` when the configuration names it."""
@@ -151,10 +179,16 @@ def make_envlex_system(
         if model.ranker is None:
             raise InputError("the model has no sparse ranker (retrain it)")
         system.comp.rerank = Reranker(
-            model.ranker, chosen.mbr, chosen.mbr_temperature, chosen.relation_first
+            model.ranker,
+            chosen.mbr,
+            chosen.mbr_temperature,
+            chosen.relation_first,
+            chosen.number_agreement,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
+    if chosen.skip_absent and isinstance(grounder, AbsenceTest):
+        system.comp.skip = AbsentObject(grounder)
     if chosen.backoff:
         system.comp.extra_entries = BackoffEntries(
             VerbBackoff(system.lexicon), chosen.backoff_penalty

@@ -125,6 +125,8 @@ ExtraEntries = Callable[[Clause], Sequence[tuple[LexicalEntry, float]]]
 Rerank = Callable[
     [Clause, Clause | None, Environment, list[Scored], Mapping[str, str]], list[Scored]
 ]
+#: Why a clause is not carried out in e_i beyond what its text says (``""``: it is).
+ClauseSkip = Callable[[Clause, Environment], str]
 
 
 def clause_context(
@@ -162,6 +164,7 @@ class Components:
     extra_entries: ExtraEntries | None = None
     rerank: Rerank | None = None
     candidate_memo: CandidateMemo[Found] | None = None
+    skip: ClauseSkip | None = None
 
     def __post_init__(self) -> None:
         if self.instantiate is None:
@@ -393,6 +396,7 @@ def infer(
             continue
         for st in states:
             why, branches = skip_reason(clause, st.env, st.branches)
+            why = why or (comp.skip(clause, st.env) if comp.skip is not None else "")
             st = replace(st, branches=branches)
             if why:  # negated, or its branch is not taken: no actions, no choice
                 tr = clause_trace(clause, None, (), 0, 0, 0, 0, weights, known)

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from envlex.model.choice import by_expected_jaccard, relation_first
+from envlex.model.choice import by_expected_jaccard, number_agreement, relation_first
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import (
     ANY_VERB,
@@ -277,12 +277,15 @@ class Reranker:
     ``mbr``: the rescored candidates are then ordered by their expected Jaccard under the
     ranker's softmax at ``temperature`` (:func:`envlex.model.choice.by_expected_jaccard`),
     not by score. ``relation_first``: then those that do what the clause's on/in words say
-    come first (:func:`envlex.model.choice.relation_first`), whichever ranker ordered them."""
+    come first (:func:`envlex.model.choice.relation_first`), whichever ranker ordered them;
+    ``agree_number``: before that, those that involve more objects of a described kind than
+    the text names go last (:func:`envlex.model.choice.number_agreement`)."""
 
     ranker: SparseRanker
     mbr: bool = False
     temperature: float = 1.0
     relation_first: bool = False
+    agree_number: bool = False
 
     def __call__(
         self,
@@ -307,6 +310,8 @@ class Reranker:
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
                 ordered = by_expected_jaccard(ordered, self.temperature)
+        if self.agree_number:
+            ordered = number_agreement(ordered, clause, described or {})
         if self.relation_first:
             ordered = relation_first(ordered, clause, env, described or {})
         return ordered
