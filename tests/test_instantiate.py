@@ -167,7 +167,9 @@ def test_physically_plausible():
     assert not ok("(On Cup_9 Counter_1)")  # unknown object
     assert not ok("(Near Robot Tv_1) & !(Near Robot Tv_1)")
     assert ok("!(On Mug_1 Table_1)")
-    assert ok("(state Tv_1 IsOn)", {"Tv": {"IsOn"}})
+    assert not ok("(state Tv_1 IsOn)", {"Tv": {"IsOn"}})  # no button of this home switches it
+    wired = Environment.make([*KITCHEN.objects, ObjectInfo("Tv_1PowerButton")], KITCHEN.atoms)
+    assert physically_plausible(parse_postcondition("(state Tv_1 IsOn)"), wired, {"Tv": {"IsOn"}})
     assert not ok("(state Tv_1 Water)", {"Tv": {"IsOn"}})
     assert ok("(state Tv_1 Water)")  # without a state table states are not judged
 

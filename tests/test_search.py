@@ -26,7 +26,12 @@ ENV = Environment.make(
         ObjectInfo("Robot"),
         ObjectInfo("Kettle_1", G | {"IsPourable"}),
         ObjectInfo("Mug_1", G),
-        ObjectInfo("Stove_1", ON | {"Turnable"}),
+        ObjectInfo("Stove", ON | {"Turnable"}),
+        # its knobs light its burners: StoveFire1/2 are states only they set
+        ObjectInfo("StoveKnob_1"),
+        ObjectInfo("StoveKnob_2"),
+        ObjectInfo("StoveFire_1"),
+        ObjectInfo("StoveFire_2"),
         ObjectInfo("Counter_1", ON),
         ObjectInfo("Tv_1", frozenset({"Pressable"})),
     ],
@@ -38,7 +43,7 @@ ENV = Environment.make(
 )
 STATES = {"Stove": {"StoveFire1", "StoveFire2"}, "Kettle": {"Water"}}
 HEAT = Clause("heat", (Description.from_text("kettle"), Description.from_text("stove")))
-TARGET = parse_postcondition("(On Kettle_1 Stove_1) & (state Stove_1 StoveFire1)")
+TARGET = parse_postcondition("(On Kettle_1 Stove) & (state Stove StoveFire1)")
 
 
 def target_score(form: LogicalForm) -> float:
@@ -49,21 +54,21 @@ def target_score(form: LogicalForm) -> float:
 
 def test_referred_objects_use_both_clauses():
     prev = Clause("take", (Description.from_text("mug"),))
-    assert referred_objects(HEAT, None, ENV, NameGrounder()) == ("Kettle_1", "Stove_1")
-    assert referred_objects(HEAT, prev, ENV, NameGrounder()) == ("Kettle_1", "Mug_1", "Stove_1")
+    assert referred_objects(HEAT, None, ENV, NameGrounder()) == ("Kettle_1", "Stove")
+    assert referred_objects(HEAT, prev, ENV, NameGrounder()) == ("Kettle_1", "Mug_1", "Stove")
     unknown = Clause("heat", (Description.from_text("toaster"),))
     assert referred_objects(unknown, None, ENV, NameGrounder()) == ()
 
 
 def test_candidate_literals_change_the_environment():
-    lits = candidate_literals(["Kettle_1", "Stove_1", "Tv_1"], ENV, STATES)
+    lits = candidate_literals(["Kettle_1", "Stove", "Tv_1"], ENV, STATES)
     text = {str(lit) for lit in lits}
-    assert "(On Kettle_1 Stove_1)" in text
+    assert "(On Kettle_1 Stove)" in text
     assert "(Grasping Robot Kettle_1)" in text
-    assert "(state Stove_1 StoveFire2)" in text and "(state Kettle_1 Water)" in text
+    assert "(state Stove StoveFire2)" in text and "(state Kettle_1 Water)" in text
     assert "!(state Tv_1 IsOn)" in text  # a true atom is proposed negated
-    assert "(Grasping Robot Stove_1)" not in text  # not graspable
-    assert "(On Stove_1 Kettle_1)" not in text  # a stove is not carried
+    assert "(Grasping Robot Stove)" not in text  # not graspable
+    assert "(On Stove Kettle_1)" not in text  # a stove is not carried
     assert all(not ENV.holds([lit]) for lit in lits)  # each would change something
     # the kettle leaves the counter it stands on, though no description refers to the counter
     assert "!(On Kettle_1 Counter_1)" in text
@@ -79,7 +84,8 @@ def test_search_finds_a_two_atom_conjunction():
     # State names stay concrete in the generalized body; objects become variables.
     body = {str(lit) for lit in res.best.entry.body}
     assert any("StoveFire1" in b for b in body)
-    assert not any("Kettle_1" in b or "Stove_1" in b for b in body)
+    args = {x for lit in res.best.entry.body for x in lit.atom.args}
+    assert "Kettle_1" not in args and "Stove" not in args
     singles = len(candidate_literals(res.objects, ENV, STATES))
     assert singles < res.explored <= singles + singles * (singles - 1) // 2 + 2000
     assert res.rounds >= 1

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from conftest import needs_veil
 
 from envlex.config import PROJECT_ROOT
 from envlex.language.conditions import default_condition_holds, implied_condition, skip_reason
@@ -14,6 +15,7 @@ from envlex.pipeline import Pipeline
 from envlex.world.envfile import read_environment_file
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.naming import switches_of
+from envlex.world.veil import Corpus
 
 FLAT = PROJECT_ROOT / "data" / "demo" / "env-flat.json"
 
@@ -111,3 +113,39 @@ def test_the_pipeline_skips_only_what_holds_when_it_is_reached(demo_model_file: 
     assert third.skipped and not third.trace.plan
     assert not any(a.pred == "state" and a.args[1] == "IsOn" for a in rep.final.atoms)
     assert 'skipped: "the tv is off" holds already when it is reached' in format_report(rep)
+
+
+def test_only_a_control_of_the_object_can_switch_it() -> None:
+    from envlex.semantics.plausibility import literal_plausible
+    from envlex.world.environment import Literal
+
+    env = read_environment_file(FLAT)
+
+    def plausible(obj: str, state: str, positive: bool = True) -> bool:
+        return literal_plausible(Literal(atom("state", obj, state), positive), env)
+
+    assert plausible("Tv_1", "IsOn") and plausible("SinkKnob", "TapIsOn")
+    assert plausible("Fridge", "LeftDoorIsOpen") and plausible("Stove", "StoveFire1")
+    # no knob, button or door sets these: no plan can reach them
+    assert not plausible("Pillow_1", "TapIsOn") and not plausible("FridgeRightDoor", "TapIsOn")
+    assert not plausible("Stove", "StoveFire2")  # the flat's stove has one burner
+    assert plausible("Pillow_1", "TapIsOn", positive=False)  # true already, and harmless
+
+
+@needs_veil
+def test_every_recorded_switch_is_one_the_wiring_allows(corpus: Corpus) -> None:
+    # every state a knob, button or door set in the corpus's demonstrations (all 469 texts:
+    # this checks the physics, it tunes nothing) passes the plausibility check
+    from envlex.semantics.plausibility import literal_plausible
+    from envlex.world.environment import Literal
+    from envlex.world.naming import is_switch_state
+
+    seen = 0
+    for i in corpus.all_ids:
+        envs = corpus[i].demo.environments
+        for before, after in zip(envs, envs[1:], strict=False):
+            for a in after.atoms - before.atoms:
+                if a.pred == "state" and is_switch_state(a.args[1]):
+                    seen += 1
+                    assert literal_plausible(Literal(a), before), (i, a)
+    assert seen > 500

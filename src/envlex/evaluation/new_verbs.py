@@ -267,6 +267,7 @@ def run_protocol(
     mbr: bool = False,
     mbr_temperature: float = 1.0,
     relation_first: bool = False,
+    number_agreement: bool = False,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
@@ -277,8 +278,9 @@ def run_protocol(
     every indicator naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) on the
     hidden side, whose unseen-verb ranker is ``unseen[verb]`` when given (one fit without the
     verb's clauses, :func:`unseen_rankers`); ``mbr``: it chooses by expected Jaccard at
-    ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`), and ``relation_first``
-    puts the forms that do what the on/in words say first. ``jobs > 1`` shares the
+    ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`), ``relation_first``
+    puts the forms that do what the on/in words say first, and ``number_agreement`` those
+    with more objects of a described kind than the text names last. ``jobs > 1`` shares the
     cases among that many forked processes; the report is the same as with one (cases are
     independent: the lexicon does not grow here)."""
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
@@ -298,9 +300,11 @@ def run_protocol(
             out = ranker.without_verb(v)
             return replace(out, unseen=unseen[v]) if unseen is not None else out
 
-        t, rf = mbr_temperature, relation_first
-        comps = {v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf)) for v, c in comps.items()}
-        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf))
+        t, rf, na = mbr_temperature, relation_first, number_agreement
+        comps = {
+            v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf, na)) for v, c in comps.items()
+        }
+        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf, na))
     report = NewVerbReport(tuple(verbs))
     _WORK.update(
         cases=cases,
@@ -353,15 +357,18 @@ def new_verb_report(
     mbr: bool = False,
     mbr_temperature: float = 1.0,
     relation_first: bool = False,
+    number_agreement: bool = False,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
-    ``mbr`` and ``relation_first``: with ``ranker``, the envlex system's choice."""
+    ``mbr``, ``relation_first`` and ``number_agreement``: with ``ranker``, the envlex
+    system's choice."""
     from envlex.errors import InputError
     from envlex.model.dev import dev_split as split_of
     from envlex.model.dev import load_or_train_dev
 
     mbr = mbr and ranker  # the choice goes with the sparse ranker
     relation_first = relation_first and ranker
+    number_agreement = number_agreement and ranker
     seed = int(config.get("seed", 13))
     fit, dev, _ = split_of(corpus.train_ids, seed)
     if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
@@ -400,6 +407,7 @@ def new_verb_report(
         mbr=mbr,
         mbr_temperature=mbr_temperature,
         relation_first=relation_first,
+        number_agreement=number_agreement,
     )
     report.meta.update(
         seed=seed,
@@ -413,6 +421,7 @@ def new_verb_report(
         mbr=mbr,
         mbr_temperature=mbr_temperature if mbr else None,
         relation_first=relation_first,
+        number_agreement=number_agreement,
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )

@@ -75,6 +75,7 @@ def new_verbs(
         mbr=mbr,
         mbr_temperature=parts.mbr_temperature,
         relation_first=ranker and parts.relation_first,
+        number_agreement=ranker and parts.number_agreement,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)

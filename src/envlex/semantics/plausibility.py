@@ -14,6 +14,7 @@ from functools import lru_cache
 
 from envlex.semantics.logical_form import LogicalForm, Postcondition
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
+from envlex.world.naming import is_switch_state, switches_of
 
 #: Category → the state names its objects may have.
 StateTable = Mapping[str, Iterable[str]]
@@ -43,6 +44,9 @@ def literal_plausible(lit: Literal, env: Environment, states: StateTable | None 
     if a.pred == "state":
         if len(args) != 2 or args[0] not in known or args[0] == ROBOT:
             return False
+        if lit.positive and is_switch_state(args[1]):  # only a knob, button or door sets it
+            controls = switches_of(env).get(args[0], ())
+            return any(sw.device == args[0] and sw.state == args[1] for sw in controls)
         return can_have_state(args[0], args[1], env, states)
     if len(args) != 2 or any(x not in known and x != ROBOT for x in args) or args[0] == args[1]:
         return False

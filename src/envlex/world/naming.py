@@ -409,12 +409,27 @@ class Switch:
     state: str
 
 
+def is_switch_state(state: str) -> bool:
+    """Whether ``state`` is set only by a knob, button or door (``IsOn``, ``StoveFire2``)."""
+    return _state_kind(state) == "switchstate"
+
+
 def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
     """The controls each object has a say in, by VEIL name: its own knobs, buttons and doors
     (as host or as the device they set), for a part the part's own control, and for a burner
     the knob that lights it. What "the stove is on" or "the fridge door is open" means in
     ``env``, read off the wiring."""
-    return _switches(tuple((o.name, o.affordances) for o in env.objects))
+    objs = env.objects
+    found = _BY_OBJECTS.get(id(objs))
+    if found is None or found[0] is not objs:  # one entry per object tuple, kept alive
+        wiring = _switches(tuple((o.name, o.affordances) for o in objs))
+        found = _BY_OBJECTS[id(objs)] = (objs, wiring)
+        if len(_BY_OBJECTS) > 256:
+            _BY_OBJECTS.pop(next(iter(_BY_OBJECTS)))
+    return found[1]
+
+
+_BY_OBJECTS: dict[int, tuple[tuple, Mapping[str, tuple[Switch, ...]]]] = {}
 
 
 @lru_cache(maxsize=256)
