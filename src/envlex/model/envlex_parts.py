@@ -34,7 +34,7 @@ class EnvlexParts:
     skip_absent: bool = True
     # candidates with more objects of a described kind than the text names ("take the book":
     # both books) last
-    number_agreement: bool = False
+    number_agreement: bool = True
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -76,6 +76,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-ranker": "sparse_ranker",
     "envlex-mbr": "mbr",
     "envlex-absent": "skip_absent",
+    "envlex-number": "number_agreement",
 }
 
 
@@ -100,6 +101,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "sparse_ranker": "the sparse ranker (16 features only)",
         "mbr": "the expected-Jaccard choice",
         "skip_absent": "skipping what the home lacks",
+        "number_agreement": "number agreement",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

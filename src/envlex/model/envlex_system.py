@@ -22,7 +22,10 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
 * ``relation_first`` — then the candidates that hold what the clause's on/in words ask for
   come first (:func:`envlex.model.choice.relation_first`; off);
 * ``skip_absent`` — a clause whose first description names a kind of thing the home lacks
-  is not carried out (:class:`AbsentObject`; on).
+  is not carried out (:class:`AbsentObject`; on);
+* ``number_agreement`` — with the sparse ranker, candidates that involve more objects of a
+  described kind than the text names go last (:func:`envlex.model.choice.number_agreement`;
+  on: neutral on the development split, and "take the book" takes one book).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
