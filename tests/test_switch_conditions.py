@@ -14,7 +14,7 @@ from envlex.language.parse import parse
 from envlex.pipeline import Pipeline
 from envlex.world.envfile import read_environment_file
 from envlex.world.environment import Environment, ObjectInfo, atom
-from envlex.world.naming import switches_of
+from envlex.world.switches import switches_of
 from envlex.world.veil import Corpus
 
 FLAT = PROJECT_ROOT / "data" / "demo" / "env-flat.json"

@@ -17,7 +17,7 @@ from dataclasses import replace
 from envlex.language.lexical import lemma
 from envlex.world.environment import Environment, category_of
 from envlex.world.instruction import PRONOUNS, Clause, Condition, Description
-from envlex.world.naming import switches_of
+from envlex.world.switches import switches_of
 
 _AUX = frozenset(
     {

@@ -14,7 +14,8 @@ from functools import lru_cache
 
 from envlex.semantics.logical_form import LogicalForm, Postcondition
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
-from envlex.world.naming import is_switch_state, switches_of
+from envlex.world.naming import is_switch_state
+from envlex.world.switches import switches_of
 
 #: Category → the state names its objects may have.
 StateTable = Mapping[str, Iterable[str]]

@@ -133,8 +133,9 @@ def _fact(pred: str, *args: str) -> tuple[str, ...]:
     return (pred, *args)
 
 
-def _wiring(names: tuple[str, ...], affs: Mapping[str, frozenset[str]]) -> list[tuple[str, ...]]:
-    """Static wiring facts in VEIL spelling: ``(pred, arg, ...)``."""
+def wiring(names: tuple[str, ...], affs: Mapping[str, frozenset[str]]) -> list[tuple[str, ...]]:
+    """Static wiring facts in VEIL spelling: ``(pred, arg, ...)`` for the objects ``names``
+    with affordances ``affs``."""
     present = set(names)
     cats = {n: category_of(n) for n in names}
     out: list[tuple[str, ...]] = []
@@ -325,10 +326,10 @@ def _naming(objs: tuple, mentioned: tuple[str, ...], env_states: tuple[str, ...]
     for n in names:
         p = "robot" if n == ROBOT else unique_ident(n, object_of)
         objects[n], object_of[p] = p, n
-    wiring = _wiring(tuple(n for n in names if n in affs), affs)
+    facts = wiring(tuple(n for n in names if n in affs), affs)
     wired_states = {
         a
-        for f in wiring
+        for f in facts
         for a in f[1:]
         if a not in affs and a not in mentioned and a not in RELATION_WORDS
     }
@@ -364,7 +365,7 @@ def _naming(objs: tuple, mentioned: tuple[str, ...], env_states: tuple[str, ...]
     for n, a in affs.items():
         if "IsScoopable" in a:
             promote(objects[n], "tool")
-    for f in wiring:
+    for f in facts:
         t = (f[0], *(conv(x) for x in f[1:]))
         statics.update(_split_fact(t))
         if f[0] in ("knob", "button", "door"):
@@ -398,54 +399,9 @@ def static_facts(env: Environment) -> frozenset[Atom]:
     return frozenset(Atom(t[0], t[1:]) for t in naming(env).statics)
 
 
-@dataclass(frozen=True)
-class Switch:
-    """One control of the wiring: a knob, button or door ``part`` that sets ``state`` on
-    ``device`` (``kind`` is ``knob``, ``button`` or ``door``)."""
-
-    kind: str
-    part: str
-    device: str
-    state: str
-
-
 def is_switch_state(state: str) -> bool:
     """Whether ``state`` is set only by a knob, button or door (``IsOn``, ``StoveFire2``)."""
     return _state_kind(state) == "switchstate"
-
-
-def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
-    """The controls each object has a say in, by VEIL name: its own knobs, buttons and doors
-    (as host or as the device they set), for a part the part's own control, and for a burner
-    the knob that lights it. What "the stove is on" or "the fridge door is open" means in
-    ``env``, read off the wiring."""
-    objs = env.objects
-    found = _BY_OBJECTS.get(id(objs))
-    if found is None or found[0] is not objs:  # one entry per object tuple, kept alive
-        wiring = _switches(tuple((o.name, o.affordances) for o in objs))
-        found = _BY_OBJECTS[id(objs)] = (objs, wiring)
-        if len(_BY_OBJECTS) > 256:
-            _BY_OBJECTS.pop(next(iter(_BY_OBJECTS)))
-    return found[1]
-
-
-_BY_OBJECTS: dict[int, tuple[tuple, Mapping[str, tuple[Switch, ...]]]] = {}
-
-
-@lru_cache(maxsize=256)
-def _switches(objs: tuple) -> Mapping[str, tuple[Switch, ...]]:
-    affs = dict(objs)
-    out: dict[str, list[Switch]] = {}
-    for fact in _wiring(tuple(affs), affs):
-        if fact[0] not in ("knob", "button", "door"):
-            continue
-        part, host, device, state = fact[1:]
-        sw = Switch(fact[0], part, device, state)
-        burner = re.fullmatch(r"(\w+Fire)(\d+)", state)  # the state StoveFire2 lights StoveFire_2
-        lit = f"{burner.group(1)}_{burner.group(2)}" if burner else ""
-        for name in dict.fromkeys((part, host, device, *([lit] if lit in affs else []))):
-            out.setdefault(name, []).append(sw)
-    return {k: tuple(v) for k, v in out.items()}
 
 
 # --------------------------------------------------------------------------- actions

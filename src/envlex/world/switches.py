@@ -1,0 +1,61 @@
+"""The controls of a home: which knob, button or door sets which state on which object.
+
+Read off the same wiring (:func:`envlex.world.naming.wiring`) that the problem compiler and the
+simulator use, so "the stove is on" (a condition) and "(state Stove StoveFire2)" (a goal) mean
+what a plan can do: a stove is on when a knob has lit one of its burners.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import lru_cache
+
+from envlex.world.environment import Environment
+from envlex.world.naming import wiring
+
+
+@dataclass(frozen=True)
+class Switch:
+    """One control of the wiring: a knob, button or door ``part`` that sets ``state`` on
+    ``device`` (``kind`` is ``knob``, ``button`` or ``door``)."""
+
+    kind: str
+    part: str
+    device: str
+    state: str
+
+
+def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
+    """The controls each object has a say in, by VEIL name: its own knobs, buttons and doors
+    (as host or as the device they set), for a part the part's own control, and for a burner
+    the knob that lights it. What "the stove is on" or "the fridge door is open" means in
+    ``env``, read off the wiring."""
+    objs = env.objects
+    found = _BY_OBJECTS.get(id(objs))
+    if found is None or found[0] is not objs:  # one entry per object tuple, kept alive
+        table = _switches(tuple((o.name, o.affordances) for o in objs))
+        found = _BY_OBJECTS[id(objs)] = (objs, table)
+        if len(_BY_OBJECTS) > 256:
+            _BY_OBJECTS.pop(next(iter(_BY_OBJECTS)))
+    return found[1]
+
+
+_BY_OBJECTS: dict[int, tuple[tuple, Mapping[str, tuple[Switch, ...]]]] = {}
+
+
+@lru_cache(maxsize=256)
+def _switches(objs: tuple) -> Mapping[str, tuple[Switch, ...]]:
+    affs = dict(objs)
+    out: dict[str, list[Switch]] = {}
+    for fact in wiring(tuple(affs), affs):
+        if fact[0] not in ("knob", "button", "door"):
+            continue
+        part, host, device, state = fact[1:]
+        sw = Switch(fact[0], part, device, state)
+        burner = re.fullmatch(r"(\w+Fire)(\d+)", state)  # the state StoveFire2 lights StoveFire_2
+        lit = f"{burner.group(1)}_{burner.group(2)}" if burner else ""
+        for name in dict.fromkeys((part, host, device, *([lit] if lit in affs else []))):
+            out.setdefault(name, []).append(sw)
+    return {k: tuple(v) for k, v in out.items()}
