@@ -77,16 +77,16 @@ def test_a_door_is_the_door_its_words_name() -> None:
         "turn it off",  # an anaphor: what it is is known only when the clause is reached
         "switch on the light in the kitchen",
         "turn on the stove and the tv",
-        "open the fridge",  # with its own condition below
     ],
 )
 def test_only_a_plain_description_gets_an_implied_condition(text: str) -> None:
-    words = text.split()[1:]
-    if text == "open the fridge":
-        (clause,) = parse(text + " if it is closed", defer=True)
-        assert [g.text for g in clause.guards] == ["it is closed"]
-        return
-    assert implied_condition(text.split()[0], words) is None
+    verb, *words = text.split()
+    assert implied_condition(verb, words) is None
+
+
+def test_a_frame_with_its_own_condition_gets_no_implied_one() -> None:
+    (clause,) = parse("open the fridge if it is closed", defer=True)
+    assert [g.text for g in clause.guards] == ["it is closed"]
 
 
 def test_an_order_for_what_holds_already_is_skipped() -> None:

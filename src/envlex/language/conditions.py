@@ -187,7 +187,7 @@ _STATE_WORDS: dict[str, tuple[str, ...]] = {
     "fill": ("water", "coffee"),
     "empty": ("water", "coffee"),
 }
-_NEGATIVE = frozenset({"off", "close", "closed", "empty"})
+_NEGATIVE = frozenset({"off", "close", "closed", "shut", "empty"})
 
 
 def default_condition_holds(condition: Condition, env: Environment) -> bool | None:
@@ -229,15 +229,16 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
     return found != condition.negated
 
 
-#: Predicate words a switch or door decides: the kinds of control, and whether the word
-#: means the state is unset ("the stove is off": no burner of it is lit).
-_SWITCH_WORDS: dict[str, tuple[frozenset[str], bool]] = {
-    "on": (frozenset({"knob", "button"}), False),
-    "off": (frozenset({"knob", "button"}), True),
-    "open": (frozenset({"door"}), False),
-    "close": (frozenset({"door"}), True),
-    "closed": (frozenset({"door"}), True),
-    "shut": (frozenset({"door"}), True),
+#: Predicate words a switch or door decides, and the kinds of control that do; a word of
+#: :data:`_NEGATIVE` means the state is unset ("the stove is off": no burner of it is lit).
+_POWER, _DOORS = frozenset({"knob", "button"}), frozenset({"door"})
+_SWITCH_WORDS: dict[str, frozenset[str]] = {
+    "on": _POWER,
+    "off": _POWER,
+    "open": _DOORS,
+    "close": _DOORS,
+    "closed": _DOORS,
+    "shut": _DOORS,
 }
 
 
@@ -245,15 +246,14 @@ def _switched(predicate: str, cands: Sequence[str], env: Environment) -> bool | 
     """Whether ``predicate`` holds of ``cands`` by the states their controls set (any of them
     on or open), ``None`` when the word is no switch word or no candidate has such a control
     (the wiring, not a state name, says what "on" means: a stove is on when a burner is lit)."""
-    found = _SWITCH_WORDS.get(predicate)
-    if found is None:
+    kinds = _SWITCH_WORDS.get(predicate)
+    if kinds is None:
         return None
-    kinds, unset = found
     wiring = switches_of(env)
     controls = [sw for c in cands for sw in wiring.get(c, ()) if sw.kind in kinds]
     if not controls:
         return None
-    return any(sw.state in env.states(sw.device) for sw in controls) != unset
+    return any(sw.state in env.states(sw.device) for sw in controls) != (predicate in _NEGATIVE)
 
 
 def decide(
@@ -400,6 +400,8 @@ _SETTING_VERBS = {
     "close": "closed",
     "shut": "closed",
 }
+#: Words that make a frame's object more than one plain description.
+_NOT_PLAIN = _PREPS | {"and", "or", "but", "then", "all", "everything", "both", "each"}
 
 
 def implied_condition(verb: str, args: Sequence[str]) -> Condition | None:
@@ -424,6 +426,3 @@ def implied_condition(verb: str, args: Sequence[str]) -> Condition | None:
     if subj is None or subj.head in PRONOUNS or subj.head in _PEOPLE:
         return None
     return parse_condition("unless", [*words, "is", state])
-
-
-_NOT_PLAIN = _PREPS | {"and", "or", "but", "then", "all", "everything", "both", "each"}

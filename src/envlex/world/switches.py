@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 
-from envlex.world.environment import Environment
+from envlex.world.environment import Environment, ObjectInfo
 from envlex.world.naming import wiring
 
 
@@ -31,23 +31,14 @@ def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
     """The controls each object has a say in, by VEIL name: its own knobs, buttons and doors
     (as host or as the device they set), for a part the part's own control, and for a burner
     the knob that lights it. What "the stove is on" or "the fridge door is open" means in
-    ``env``, read off the wiring."""
-    objs = env.objects
-    found = _BY_OBJECTS.get(id(objs))
-    if found is None or found[0] is not objs:  # one entry per object tuple, kept alive
-        table = _switches(tuple((o.name, o.affordances) for o in objs))
-        found = _BY_OBJECTS[id(objs)] = (objs, table)
-        if len(_BY_OBJECTS) > 256:
-            _BY_OBJECTS.pop(next(iter(_BY_OBJECTS)))
-    return found[1]
-
-
-_BY_OBJECTS: dict[int, tuple[tuple, Mapping[str, tuple[Switch, ...]]]] = {}
+    ``env``, read off the wiring (cached per object tuple, which every environment a plan
+    passes through shares)."""
+    return _switches(env.objects)
 
 
 @lru_cache(maxsize=256)
-def _switches(objs: tuple) -> Mapping[str, tuple[Switch, ...]]:
-    affs = dict(objs)
+def _switches(objects: tuple[ObjectInfo, ...]) -> Mapping[str, tuple[Switch, ...]]:
+    affs = {o.name: o.affordances for o in objects}
     out: dict[str, list[Switch]] = {}
     for fact in wiring(tuple(affs), affs):
         if fact[0] not in ("knob", "button", "door"):
