@@ -79,9 +79,8 @@ def relation_targets(
     """Per on/in relation word of ``clause`` between two described objects (``described``:
     object → ``d<k>``, the best object of description k), the literal it asks for, unless it
     holds in ``env`` already: "put the syrup *in* the fridge" → ``(In Syrup_1 Fridge)``."""
-    obj = {int(role[1:]): o for o, role in described.items() if role[1:].isdigit()}
     out = []
-    for target in relation_pairs(clause, obj.get):
+    for target in relation_pairs(clause, by_description(described).get):
         if target is None or target[0] not in PLACING or target[1][0] == target[1][1]:
             continue
         atom = Atom(*target)
@@ -101,11 +100,7 @@ def relation_first(
     targets = relation_targets(clause, env, described)
     if not targets:
         return list(ranked)
-    hits = [sum(t in c.form.postcondition for t in targets) for c in ranked]
-    if not any(hits):
-        return list(ranked)
-    order = sorted(range(len(ranked)), key=lambda i: -hits[i])  # stable: ties keep the order
-    return [ranked[i] for i in order]
+    return _stable_by(ranked, [-sum(t in c.form.postcondition for t in targets) for c in ranked])
 
 
 def number_agreement(
@@ -117,9 +112,8 @@ def number_agreement(
     second book to the home's other one, and both would be taken. A plural description
     ("the books") or an anaphor allows any number of its kind."""
     allowed: dict[str, float] = {}
-    for obj, role in described.items():
-        k = int(role[1:]) if role[1:].isdigit() else -1
-        if not 0 <= k < len(clause.descriptions):
+    for k, obj in by_description(described).items():
+        if k >= len(clause.descriptions):
             continue
         d = clause.descriptions[k]
         many = d.anaphor or plural(d)
@@ -133,8 +127,17 @@ def number_agreement(
         kinds = [category_of(x) for x in objs]
         return any(kinds.count(k) > n for k, n in allowed.items())
 
-    flags = [over(c) for c in ranked]
-    if all(flags) or not any(flags):
-        return list(ranked)
-    order = sorted(range(len(ranked)), key=lambda i: flags[i])  # stable: ties keep the order
+    return _stable_by(ranked, [over(c) for c in ranked])
+
+
+def by_description(described: Mapping[str, str]) -> dict[int, str]:
+    """:func:`~envlex.model.features.described_objects`' answer by description: k → the
+    best object of description k."""
+    return {int(role[1:]): o for o, role in described.items() if role[1:].isdigit()}
+
+
+def _stable_by(ranked: Sequence[Scored], keys: Sequence[float]) -> list[Scored]:
+    """``ranked`` sorted by ``keys``, ties (all of them, when every key is the same) in the
+    order given."""
+    order = sorted(range(len(ranked)), key=lambda i: keys[i])
     return [ranked[i] for i in order]

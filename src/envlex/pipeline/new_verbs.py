@@ -74,8 +74,8 @@ def new_verbs(
         ranker=ranker,
         mbr=mbr,
         mbr_temperature=parts.mbr_temperature,
-        relation_first=ranker and parts.relation_first,
-        number_agreement=ranker and parts.number_agreement,
+        relation_first=parts.relation_first,  # with the ranker only: new_verb_report says so
+        number_agreement=parts.number_agreement,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
