@@ -10,6 +10,7 @@ from envlex.semantics.logical_form import (
     changed_postcondition,
     format_postcondition,
     parse_postcondition,
+    shared_literal,
 )
 from envlex.world.environment import atom
 
@@ -21,6 +22,15 @@ def test_parse_and_format_round_trip() -> None:
     assert parse_postcondition("true") == frozenset()
     with pytest.raises(ValueError):
         parse_postcondition("(On Kettle & Sink")
+
+
+def test_equal_parsed_literals_are_one_object() -> None:
+    # the feature memos rely on it: equal keys found by identity, without __eq__
+    a = parse_postcondition("(On Kettle Sink) & !(state Kettle IsOn)")
+    b = parse_postcondition("!(state Kettle IsOn) & (On Kettle Sink)")
+    assert a == b
+    assert all(any(x is y for y in b) for x in a)
+    assert shared_literal("On", ("Kettle", "Sink")) in a
 
 
 def test_same_structure_over_other_objects_gives_the_same_body() -> None:

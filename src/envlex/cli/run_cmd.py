@@ -10,9 +10,12 @@ net change to the environment; ``--json`` gives the same as one object with timi
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
@@ -153,6 +156,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+@contextmanager
+def _no_cycle_collection() -> Iterator[None]:
+    # One instruction in its own process: what choosing allocates (hundreds of thousands of
+    # small acyclic objects) is freed by reference counting; the cyclic collector would only
+    # rescan it, about 5 % of a run. A long-lived process (envlex serve) keeps it on.
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
+
+
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     run_over: dict[str, object] = {}
@@ -174,14 +191,15 @@ def run(args: argparse.Namespace) -> int:
         progress=not quiet,
         log_planner=sys.stderr if args.verbose else None,
     )
-    rep = pipe.run(
-        text,
-        env,
-        clauses=corpus_clauses if args.parser == "corpus" else None,
-        env_source=source,
-        parser=args.parser,
-        emit_dir=Path(args.emit_pddl) if args.emit_pddl else None,
-    )
+    with _no_cycle_collection():
+        rep = pipe.run(
+            text,
+            env,
+            clauses=corpus_clauses if args.parser == "corpus" else None,
+            env_source=source,
+            parser=args.parser,
+            emit_dir=Path(args.emit_pddl) if args.emit_pddl else None,
+        )
     rep.timings["load_env_s"] = load_env_s
     if args.picture:
         from envlex.report.picture import write_picture

@@ -242,17 +242,25 @@ class Grounder:
         if desc.anaphor:
             return None
         d = desc_words(desc)
-        for o in env.objects:  # a WordNet kinship below 0.5 is only Wu-Palmer relatedness
-            category, state, kin = self.features(desc, o.name, env)[:3]
-            if category > 0 or state > 0 or kin >= 0.5:
+        named = next(
+            (c for c in self.known_categories if category_score(d, name_words(c)) >= 0.8), None
+        )
+        if named is None:
+            return None
+        states = _object_states(env)
+        # names and states first: WordNet is asked only when none of them matches
+        for o in env.objects:
+            if category_score(d, name_words(o.name)) > 0:
                 return None
-        held = {
-            w for states in _object_states(env).values() for s in states for w in split_camel(s)
-        }
+            if state_score(d, states.get(o.name, frozenset())) > 0:
+                return None
+        for o in env.objects:  # a WordNet kinship below 0.5 is only Wu-Palmer relatedness
+            if self.features(desc, o.name, env)[2] >= 0.5:
+                return None
+        held = {w for names in states.values() for s in names for w in split_camel(s)}
         if any(wordnet_similarity(d.head, w) >= 0.5 for w in held):
             return None  # "a drink" where a mug holds coffee
-        named = (c for c in self.known_categories if category_score(d, name_words(c)) >= 0.8)
-        return next(named, None)
+        return named
 
     # ---------------------------------------------------------------- saving
 

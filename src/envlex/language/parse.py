@@ -34,8 +34,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import networkx as nx
-
 from envlex.language.conditions import (
     branch_antecedent,
     decide,
@@ -43,6 +41,7 @@ from envlex.language.conditions import (
     resolve_anaphors,
     subject_from_frame,
 )
+from envlex.language.flow import FlowGraph, FlowLike
 from envlex.language.lexical import tokenize
 from envlex.language.segment import (
     ADVERBS,
@@ -70,6 +69,8 @@ from envlex.world.instruction import (
 )
 
 if TYPE_CHECKING:
+    import networkx as nx
+
     from envlex.world.environment import Environment
     from envlex.world.veil import Example
 
@@ -259,7 +260,7 @@ def _frame_clauses(fr: FrameItem, split: bool) -> list[Clause]:
 
 
 def _build(
-    graph: nx.DiGraph, items_by_sentence: list[list[FrameItem | CondItem]], split: bool
+    graph: FlowGraph, items_by_sentence: list[list[FrameItem | CondItem]], split: bool
 ) -> None:
     node = 0
     pending: list[tuple[int, str]] = []  # (node, label) waiting for the next node
@@ -318,15 +319,14 @@ def _build(
     graph.graph["exits"] = pending
 
 
-#: Whether coordinated direct objects become one frame each (the paper's appendix). Off by
-#: default: the corpus parse, from which the lexicon is learned, keeps them in one clause,
-#: and splitting lowers agreement with it (docs/language.md); `split_conjunctions=True` or
-#: `parse-eval --conjunction-split` turns it on.
+#: Whether coordinated direct objects become one frame each (the paper's appendix). Off: the
+#: corpus parse the lexicon learns from keeps them in one clause, and splitting lowers
+#: agreement with it (docs/language.md); `parse-eval --conjunction-split` turns it on.
 SPLIT_CONJUNCTIONS = False
 
 
 def parse_graph(text: str, *, split_conjunctions: bool | None = None) -> nx.DiGraph:
-    """The control-flow graph of ``text``; never raises on any text.
+    """The control-flow graph of ``text`` as a ``networkx.DiGraph``; never raises on any text.
 
     Nodes carry ``kind`` (``frame``, ``if``, ``until``), ``sentence`` (index) and either
     ``clause`` (a :class:`Clause`) or ``condition`` (a :class:`Condition`). Edges carry
@@ -334,27 +334,28 @@ def parse_graph(text: str, *, split_conjunctions: bool | None = None) -> nx.DiGr
     node), ``repeat`` (an ``until`` node back to its frame). ``graph.graph["entry"]`` is the
     first node (absent for a text without frames or conditions).
     """
-    graph = nx.DiGraph(text=text if isinstance(text, str) else "")
+    return _flow(text, split_conjunctions).to_networkx()
+
+
+def _flow(text: str, split_conjunctions: bool | None) -> FlowGraph:
+    # what parse_graph returns, as plain data: parse() walks it without importing networkx
+    graph = FlowGraph(text=text if isinstance(text, str) else "")
     try:
         tokens = tokenize(text) if isinstance(text, str) else []
         split = SPLIT_CONJUNCTIONS if split_conjunctions is None else split_conjunctions
         _build(graph, [sentence_items(s) for s in sentences(tokens)], split)
     except RecursionError:  # pragma: no cover - defensive: the parser is iterative
         pass
-    _label_next(graph)
-    return graph
-
-
-def _label_next(graph: nx.DiGraph) -> None:
-    for _, _, data in graph.edges(data=True):
+    for _, _, data in graph.edges():
         data.setdefault("label", "next")
+    return graph
 
 
 ConditionTest = Callable[[Condition, "Environment"], "bool | None"]
 
 
 def reduce_graph(
-    graph: nx.DiGraph,
+    graph: FlowLike,
     env: Environment | None = None,
     condition_holds: ConditionTest | None = None,
     *,
@@ -442,8 +443,7 @@ def parse(
 ) -> list[Clause]:
     """Parse ``text`` and reduce its graph on ``env``: the clauses c1..ck (``defer``: the
     branch conditions left to the clauses' :attr:`~Clause.guards`, see :func:`reduce_graph`)."""
-    graph = parse_graph(text, split_conjunctions=split_conjunctions)
-    return reduce_graph(graph, env, defer=defer)
+    return reduce_graph(_flow(text, split_conjunctions), env, defer=defer)
 
 
 def clauses_for(

@@ -295,7 +295,10 @@ def parse_postcondition(text: str) -> Postcondition:
         m = _LIT_RE.fullmatch(part.strip())
         if not m:
             raise ValueError(f"not a literal: {part.strip()!r} (write (Pred a b) or !(Pred a b))")
-        out.add(Literal(_parse_atom(m.group(2)), positive=not m.group(1)))
+        a = _parse_atom(m.group(2))
+        # one object per distinct literal, as instantiation builds them: a model's thousands
+        # of bodies and postconditions then meet the feature memos without ``__eq__`` calls
+        out.add(shared_literal(a.pred, a.args, not m.group(1)))
     return frozenset(out)
 
 
