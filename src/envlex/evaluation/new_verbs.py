@@ -358,10 +358,11 @@ def new_verb_report(
     mbr_temperature: float = 1.0,
     relation_first: bool = False,
     number_agreement: bool = False,
+    compounds: bool = False,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
     ``mbr``, ``relation_first`` and ``number_agreement``: with ``ranker``, the envlex
-    system's choice."""
+    system's choice; ``compounds``: its reading of "the bag of chips" as one description."""
     from envlex.errors import InputError
     from envlex.model.dev import dev_split as split_of
     from envlex.model.dev import load_or_train_dev
@@ -381,6 +382,8 @@ def new_verb_report(
     fit_examples = corpus.examples(fit)
     verbs = protocol_verbs(fit_examples, min_clauses)
     cases = verb_cases(corpus.examples(dev), verbs, cfg.recent)
+    if compounds:
+        cases = [_compounded(c) for c in cases]
     weights = model.weights if variant_weights == "full" else model.weights_no_env
     if ranker and model.ranker is None:
         raise InputError("the dev model has no sparse ranker (retrain it)")
@@ -422,10 +425,22 @@ def new_verb_report(
         mbr_temperature=mbr_temperature if mbr else None,
         relation_first=relation_first,
         number_agreement=number_agreement,
+        compounds=compounds,
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
     return report
+
+
+def _compounded(case: VerbCase) -> VerbCase:
+    from envlex.language.compounds import compound_descriptions
+
+    prev = case.prev_clause
+    return replace(
+        case,
+        clause=compound_descriptions(case.clause, case.before),
+        prev_clause=compound_descriptions(prev, case.before) if prev is not None else None,
+    )
 
 
 def unseen_rankers(

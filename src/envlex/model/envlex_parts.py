@@ -35,6 +35,8 @@ class EnvlexParts:
     # candidates with more objects of a described kind than the text names ("take the book":
     # both books) last
     number_agreement: bool = True
+    # "the bag of chips" as one description when one object is named by both words
+    compounds: bool = True
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -77,6 +79,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-mbr": "mbr",
     "envlex-absent": "skip_absent",
     "envlex-number": "number_agreement",
+    "envlex-compounds": "compounds",
 }
 
 
@@ -102,6 +105,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "mbr": "the expected-Jaccard choice",
         "skip_absent": "skipping what the home lacks",
         "number_agreement": "number agreement",
+        "compounds": "compound descriptions",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

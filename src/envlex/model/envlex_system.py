@@ -25,7 +25,11 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   is not carried out (:class:`AbsentObject`; on);
 * ``number_agreement`` — with the sparse ranker, candidates that involve more objects of a
   described kind than the text names go last (:func:`envlex.model.choice.number_agreement`;
-  on: neutral on the development split, and "take the book" takes one book).
+  on: neutral on the development split, and "take the book" takes one book);
+* ``compounds`` — two descriptions joined by "of" that one object of the home is named by
+  ("the bag of chips") are one description
+  (:func:`envlex.language.compounds.compound_descriptions`; on: neutral on the development
+  split and the new-verb protocol, and the text names one object).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -43,6 +47,7 @@ from dataclasses import dataclass, replace
 from typing import Any, Protocol, runtime_checkable
 
 from envlex.errors import InputError
+from envlex.language.compounds import compound_descriptions
 from envlex.model.envlex_parts import (
     ABLATIONS,
     EnvlexParts,
@@ -192,6 +197,8 @@ def make_envlex_system(
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):
         system.comp.skip = AbsentObject(grounder)
+    if chosen.compounds:
+        system.rewrite = compound_descriptions
     if chosen.backoff:
         system.comp.extra_entries = BackoffEntries(
             VerbBackoff(system.lexicon), chosen.backoff_penalty

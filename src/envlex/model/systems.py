@@ -16,7 +16,7 @@ in one process; each system works on its own copy of the model's lexicon.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -29,9 +29,13 @@ from envlex.model.train import Model
 from envlex.planning.solve import PlanningConfig
 from envlex.protocols import Grounder, Lexicon, Planner, Simulator
 from envlex.semantics.lexicon import Lexicon as CountedLexicon
-from envlex.world.instruction import TextInput, TextPrediction
+from envlex.world.environment import Environment
+from envlex.world.instruction import Clause, TextInput, TextPrediction
 
 VARIANTS: tuple[str, ...] = ("full", "train-only", "test-only", "no-env")
+
+#: A clause as a system reads it in the text's start environment.
+ClauseRewrite = Callable[[Clause, Environment], Clause]
 
 
 @dataclass
@@ -48,13 +52,27 @@ class ModelSystem:
     # systems with the same ``share`` read one candidate memo (``comp.candidate_memo``), so
     # the evaluation runs them in one process
     share: str | None = None
+    # what the system makes of each clause before choosing (the envlex system's compounds)
+    rewrite: ClauseRewrite | None = None
 
     def __post_init__(self) -> None:
         self.grows = self.config.grow
 
     def predict(self, inp: TextInput) -> TextPrediction:
         """Carry out one text (the lexicon may grow, see the module docstring)."""
-        return infer(inp, self.lexicon, self.stats, self.weights, self.comp, self.config)
+        if self.rewrite is None:
+            return infer(inp, self.lexicon, self.stats, self.weights, self.comp, self.config)
+        rewrite = self.rewrite
+        read = tuple(rewrite(c, inp.initial) for c in inp.clauses)
+        pred = infer(
+            replace(inp, clauses=read),
+            self.lexicon,
+            self.stats,
+            self.weights,
+            self.comp,
+            self.config,
+        )
+        return replace(pred, read=read)
 
 
 def make_model_system(

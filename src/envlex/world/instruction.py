@@ -171,3 +171,6 @@ class TextPrediction:
 
     actions: tuple[Action, ...]
     trace: tuple[ClauseTrace, ...] = ()
+    #: The clauses as the system read them, when it read them otherwise than given (the
+    #: envlex system's compound descriptions); empty: as given.
+    read: tuple[Clause, ...] = ()
