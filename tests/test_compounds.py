@@ -53,6 +53,11 @@ def test_only_when_one_object_is_named_by_both_words() -> None:
     assert door.descriptions == (Description("door of fridge", "door", ("fridge",)),)
 
 
+def test_a_relation_to_no_description_is_left_alone() -> None:
+    clause = Clause("take", (Description("bag", "bag"),), (Relation(0, 3, "of"),), "take bag")
+    assert compound_descriptions(clause, LIVING) == clause
+
+
 def test_words_a_parse_split_keep_their_order() -> None:
     # the corpus's parse splits "ice cream" into two descriptions joined by "of"
     clause = Clause(

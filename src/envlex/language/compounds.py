@@ -35,8 +35,9 @@ def _compound(clause: Clause, names: Sequence[NameWords]) -> tuple[int, int, boo
     # (first, second, whether the second's head is the object's): the merged description's
     # head is the word the object's name ends in, as in "bag of chips" (BagOfChips), "door
     # of the fridge" (FridgeLeftDoor)
+    n = len(clause.descriptions)
     for r in clause.relations:
-        if r.word != "of" or r.left == r.right:
+        if r.word != "of" or r.left == r.right or not (0 <= r.left < n and 0 <= r.right < n):
             continue
         a, b = clause.descriptions[r.left], clause.descriptions[r.right]
         if a.anaphor or b.anaphor or not a.head or not b.head:
@@ -44,7 +45,7 @@ def _compound(clause: Clause, names: Sequence[NameWords]) -> tuple[int, int, boo
         ha, hb = desc_words(a).head, desc_words(b).head
         if ha == hb:
             continue
-        lasts = {n.words[-1] for n in names if ha in n.content and hb in n.content}
+        lasts = {w.words[-1] for w in names if ha in w.content and hb in w.content}
         if lasts:  # an object named by both ("IceCream" before "IceCreamScoop")
             return r.left, r.right, hb in lasts and ha not in lasts
     return None
