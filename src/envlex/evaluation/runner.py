@@ -134,9 +134,8 @@ def _run_texts(
         pred = system.predict(inp)
         seconds = time.perf_counter() - start
         score, bad = score_prediction(text, pred, simulator)
-        out.append(
-            TextResult(i, text.id, score, pred, tuple(str(c) for c in inp.clauses), bad, seconds)
-        )
+        read = pred.read or inp.clauses  # as the system read them (the envlex compounds)
+        out.append(TextResult(i, text.id, score, pred, tuple(map(str, read)), bad, seconds))
         notify(key)
     after = _numeric(stats()) if stats else {}
     return key, out, _delta(before, after)
