@@ -160,7 +160,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _no_cycle_collection() -> Iterator[None]:
     # One instruction in its own process: what choosing allocates (hundreds of thousands of
     # small acyclic objects) is freed by reference counting; the cyclic collector would only
-    # rescan it, about 5 % of a run. A long-lived process (envlex serve) keeps it on.
+    # rescan it. A long-lived process (envlex serve) keeps it on.
     was_on = gc.isenabled()
     gc.disable()
     try:

@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from envlex.evaluation.metrics import jaccard
+from envlex.language.compounds import compound_descriptions
 from envlex.language.lexical import verb_key
 from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
@@ -370,6 +371,7 @@ def new_verb_report(
     mbr = mbr and ranker  # the choice goes with the sparse ranker
     relation_first = relation_first and ranker
     number_agreement = number_agreement and ranker
+    compounds = compounds and ranker  # an envlex part: with its ranker only
     seed = int(config.get("seed", 13))
     fit, dev, _ = split_of(corpus.train_ids, seed)
     if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
@@ -433,8 +435,6 @@ def new_verb_report(
 
 
 def _compounded(case: VerbCase) -> VerbCase:
-    from envlex.language.compounds import compound_descriptions
-
     prev = case.prev_clause
     return replace(
         case,

@@ -60,19 +60,11 @@ class ModelSystem:
 
     def predict(self, inp: TextInput) -> TextPrediction:
         """Carry out one text (the lexicon may grow, see the module docstring)."""
-        if self.rewrite is None:
-            return infer(inp, self.lexicon, self.stats, self.weights, self.comp, self.config)
         rewrite = self.rewrite
-        read = tuple(rewrite(c, inp.initial) for c in inp.clauses)
-        pred = infer(
-            replace(inp, clauses=read),
-            self.lexicon,
-            self.stats,
-            self.weights,
-            self.comp,
-            self.config,
-        )
-        return replace(pred, read=read)
+        if rewrite is not None:
+            inp = replace(inp, clauses=tuple(rewrite(c, inp.initial) for c in inp.clauses))
+        pred = infer(inp, self.lexicon, self.stats, self.weights, self.comp, self.config)
+        return pred if rewrite is None else replace(pred, read=inp.clauses)
 
 
 def make_model_system(

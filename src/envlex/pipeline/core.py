@@ -116,8 +116,7 @@ def carry_out(
     start = time.perf_counter()
     pred = system.predict(TextInput(text_id, text, tuple(clauses), env))
     times["infer_s"] = time.perf_counter() - start
-    if len(pred.read) == len(clauses):  # the report shows the clauses as the system read them
-        clauses = pred.read
+    clauses = pred.read or clauses  # the report shows the clauses as the system read them
     traces = list(pred.trace)
     if len(traces) != len(clauses):  # a system may trace fewer clauses: pad for display
         traces += [ClauseTrace(str(c)) for c in clauses[len(traces) :]]

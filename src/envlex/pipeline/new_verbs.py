@@ -76,7 +76,7 @@ def new_verbs(
         mbr_temperature=parts.mbr_temperature,
         relation_first=parts.relation_first,  # with the ranker only: new_verb_report says so
         number_agreement=parts.number_agreement,
-        compounds=ranker and parts.compounds,  # an envlex part: with its ranker only
+        compounds=parts.compounds,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
