@@ -269,6 +269,7 @@ def run_protocol(
     mbr_temperature: float = 1.0,
     relation_first: bool = False,
     number_agreement: bool = False,
+    hold_described: bool = False,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
@@ -281,7 +282,8 @@ def run_protocol(
     verb's clauses, :func:`unseen_rankers`); ``mbr``: it chooses by expected Jaccard at
     ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`), ``relation_first``
     puts the forms that do what the on/in words say first, and ``number_agreement`` those
-    with more objects of a described kind than the text names last. ``jobs > 1`` shares the
+    with more objects of a described kind than the text names last (``hold_described``:
+    also those that end holding what it does not name). ``jobs > 1`` shares the
     cases among that many forked processes; the report is the same as with one (cases are
     independent: the lexicon does not grow here)."""
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
@@ -301,11 +303,12 @@ def run_protocol(
             out = ranker.without_verb(v)
             return replace(out, unseen=unseen[v]) if unseen is not None else out
 
-        t, rf, na = mbr_temperature, relation_first, number_agreement
+        t, rf, na, hd = mbr_temperature, relation_first, number_agreement, hold_described
         comps = {
-            v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf, na)) for v, c in comps.items()
+            v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf, na, hd))
+            for v, c in comps.items()
         }
-        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf, na))
+        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf, na, hd))
     report = NewVerbReport(tuple(verbs))
     _WORK.update(
         cases=cases,
@@ -360,6 +363,7 @@ def new_verb_report(
     relation_first: bool = False,
     number_agreement: bool = False,
     compounds: bool = False,
+    hold_described: bool = False,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
     ``mbr``, ``relation_first`` and ``number_agreement``: with ``ranker``, the envlex
@@ -371,6 +375,7 @@ def new_verb_report(
     mbr = mbr and ranker  # the choice goes with the sparse ranker
     relation_first = relation_first and ranker
     number_agreement = number_agreement and ranker
+    hold_described = hold_described and ranker
     compounds = compounds and ranker  # an envlex part: with its ranker only
     seed = int(config.get("seed", 13))
     fit, dev, _ = split_of(corpus.train_ids, seed)
@@ -413,6 +418,7 @@ def new_verb_report(
         mbr_temperature=mbr_temperature,
         relation_first=relation_first,
         number_agreement=number_agreement,
+        hold_described=hold_described,
     )
     report.meta.update(
         seed=seed,
@@ -427,6 +433,7 @@ def new_verb_report(
         mbr_temperature=mbr_temperature if mbr else None,
         relation_first=relation_first,
         number_agreement=number_agreement,
+        hold_described=hold_described,
         compounds=compounds,
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],

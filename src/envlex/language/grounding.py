@@ -236,9 +236,10 @@ class Grounder:
 
     def absent(self, desc: Description, env: Environment) -> str | None:
         """The category of the training homes that ``desc`` names when no object of ``env``
-        matches it by name, state or WordNet synonymy or hyponymy ("the remote" in a home
-        without one), else ``None``. A word no category's name holds ("movie", "food") is
-        not absent: the alignment may still know what it means (a movie is a CD)."""
+        matches it by name, state, WordNet synonymy or hyponymy, or the word alignment ("the
+        remote" in a home without one), else ``None``. A word no category's name holds
+        ("movie", "food") is not absent: the alignment may still know what it means (a movie
+        is a CD)."""
         if desc.anaphor:
             return None
         d = desc_words(desc)
@@ -255,7 +256,12 @@ class Grounder:
             if state_score(d, states.get(o.name, frozenset())) > 0:
                 return None
         for o in env.objects:  # a WordNet kinship below 0.5 is only Wu-Palmer relatedness
-            if self.features(desc, o.name, env)[2] >= 0.5:
+            f = self.features(desc, o.name, env)
+            if f[2] >= 0.5:
+                return None
+            # the training texts' word for this kind of thing too (a glass, told "cup"):
+            # at least half as likely as the category the word names best
+            if f[3] >= 0.5:
                 return None
         held = {w for names in states.values() for s in names for w in split_camel(s)}
         if any(wordnet_similarity(d.head, w) >= 0.5 for w in held):

@@ -22,7 +22,7 @@ import numpy as np
 
 from envlex.model.features import relation_pairs
 from envlex.model.scored import Scored, rank_order
-from envlex.semantics.search import plural
+from envlex.semantics.search import plural, verb_named
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 from envlex.world.instruction import Clause
 
@@ -103,6 +103,28 @@ def relation_first(
     return _stable_by(ranked, [-sum(t in c.form.postcondition for t in targets) for c in ranked])
 
 
+def verb_named_first(
+    ranked: Sequence[Scored], clause: Clause, env: Environment, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that put the first description's object in or on an
+    object the verb names first (in their order otherwise): "bin the chips" →
+    ``(In BagOfChips_1 GarbageBin_1)``, "microwave the ramen" → ``(In InstantRamen_1
+    Microwave)`` (:func:`envlex.semantics.search.verb_named`); unchanged when no candidate
+    does. For a verb the lexicon does not know: the search proposes those literals, and
+    nothing the ranker learned tells a verb that names a place from one that does not."""
+    first = by_description(described).get(0)
+    if first is None:
+        return list(ranked)
+    targets = []
+    for obj in sorted(verb_named(clause.verb, env) - {first}):
+        pred = "In" if env.has(obj, "IsPlaceableIn") else "On"
+        if env.has(obj, f"IsPlaceable{pred}"):
+            targets.append(Literal(Atom(pred, (first, obj))))
+    if not targets:
+        return list(ranked)
+    return _stable_by(ranked, [-sum(t in c.form.postcondition for t in targets) for c in ranked])
+
+
 def number_agreement(
     ranked: Sequence[Scored], clause: Clause, described: Mapping[str, str]
 ) -> list[Scored]:
@@ -128,6 +150,31 @@ def number_agreement(
         return any(kinds.count(k) > n for k, n in allowed.items())
 
     return _stable_by(ranked, [over(c) for c in ranked])
+
+
+def held_described(
+    ranked: Sequence[Scored], env: Environment, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that end holding a graspable object of a kind no
+    description names last (in their order otherwise), when the text describes a graspable
+    object; unchanged when every candidate or none does. "Get the cup" in a home whose cup is
+    a glass got the entry of "Get the ramen" (whose demonstrator also moved a cup), mapped so
+    that the robot ends with the ramen in hand: what is held after a clause is what the
+    clause is about. Kinds, not objects: which of two CDs "the CD" is, is ρ's guess."""
+    kinds = {category_of(o) for o in described if env.has(o, "IsGraspable")}
+    if not kinds:
+        return list(ranked)
+
+    def other(c: Scored) -> bool:
+        return any(
+            lit.positive
+            and lit.atom.pred == "Grasping"
+            and category_of(lit.atom.args[-1]) not in kinds
+            and env.has(lit.atom.args[-1], "IsGraspable")
+            for lit in c.form.postcondition
+        )
+
+    return _stable_by(ranked, [other(c) for c in ranked])
 
 
 def by_description(described: Mapping[str, str]) -> dict[int, str]:

@@ -37,6 +37,10 @@ class EnvlexParts:
     number_agreement: bool = True
     # "the bag of chips" as one description when one object is named by both words
     compounds: bool = True
+    # candidates that end holding a graspable object the text does not name last
+    hold_described: bool = True
+    # a new verb that names an object ("bin the chips"): forms putting the object there first
+    verb_objects: bool = True
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -80,6 +84,8 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-absent": "skip_absent",
     "envlex-number": "number_agreement",
     "envlex-compounds": "compounds",
+    "envlex-hold": "hold_described",
+    "envlex-verb-objects": "verb_objects",
 }
 
 
@@ -106,6 +112,8 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "skip_absent": "skipping what the home lacks",
         "number_agreement": "number agreement",
         "compounds": "compound descriptions",
+        "hold_described": "holding only what the text names",
+        "verb_objects": "verbs that name an object",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

@@ -30,6 +30,12 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   ("the bag of chips") are one description
   (:func:`envlex.language.compounds.compound_descriptions`; on: neutral on the development
   split and the new-verb protocol, and the text names one object).
+* ``hold_described`` — with the sparse ranker, when the text describes a graspable object,
+  candidates that end holding a graspable object of a kind no description names go last
+  (:func:`envlex.model.choice.held_described`; on: "get the cup" takes the cup);
+* ``verb_objects`` — a verb the lexicon lacks that names a place of the home ("bin the
+  chips") widens the search to that place, and the forms that put the object there come
+  first (:func:`envlex.model.choice.verb_named_first`; on).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -192,6 +198,8 @@ def make_envlex_system(
             chosen.mbr_temperature,
             chosen.relation_first,
             chosen.number_agreement,
+            chosen.hold_described,
+            chosen.verb_objects,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)

@@ -25,7 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from envlex.model.choice import by_expected_jaccard, number_agreement, relation_first
+from envlex.model.choice import (
+    by_expected_jaccard,
+    held_described,
+    number_agreement,
+    relation_first,
+    verb_named_first,
+)
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import (
     ANY_VERB,
@@ -279,13 +285,19 @@ class Reranker:
     not by score. ``relation_first``: then those that do what the clause's on/in words say
     come first (:func:`envlex.model.choice.relation_first`), whichever ranker ordered them;
     ``agree_number``: before that, those that involve more objects of a described kind than
-    the text names go last (:func:`envlex.model.choice.number_agreement`)."""
+    the text names go last (:func:`envlex.model.choice.number_agreement`); ``hold_described``:
+    before that, those that end holding a graspable object no description names
+    (:func:`envlex.model.choice.held_described`). ``verb_objects``: for a verb with no
+    lexicon candidate, those that put the object where the verb names come first
+    (:func:`envlex.model.choice.verb_named_first`)."""
 
     ranker: SparseRanker
     mbr: bool = False
     temperature: float = 1.0
     relation_first: bool = False
     agree_number: bool = False
+    hold_described: bool = False
+    verb_objects: bool = False
 
     def __call__(
         self,
@@ -310,6 +322,10 @@ class Reranker:
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
                 ordered = by_expected_jaccard(ordered, self.temperature)
+        if self.verb_objects and not any(c.source == "lexicon" for c in ordered):
+            ordered = verb_named_first(ordered, clause, env, described or {})
+        if self.hold_described:
+            ordered = held_described(ordered, env, described or {})
         if self.agree_number:
             ordered = number_agreement(ordered, clause, described or {})
         if self.relation_first:

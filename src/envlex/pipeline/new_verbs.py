@@ -77,6 +77,7 @@ def new_verbs(
         relation_first=parts.relation_first,  # with the ranker only: new_verb_report says so
         number_agreement=parts.number_agreement,
         compounds=parts.compounds,
+        hold_described=parts.hold_described,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)

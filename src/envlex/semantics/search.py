@@ -30,6 +30,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from envlex.language.lexical import lemma
+from envlex.language.name_match import name_words
 from envlex.protocols import Grounder
 from envlex.semantics.instantiate import Context, Score
 from envlex.semantics.logical_form import (
@@ -105,8 +106,26 @@ def referred_objects(
                 if expand and plural(d):
                     plurals.append(obj)
     if expand:
-        out = expand_objects(out, plurals, env)
+        out = expand_objects(out | verb_named(clause.verb, env), plurals, env)
     return tuple(sorted(out))
+
+
+#: What makes an object a place a verb can name.
+PLACES = ("IsPlaceableIn", "IsPlaceableOn")
+
+
+def verb_named(verb: str, env: Environment) -> set[str]:
+    """The places whose name ends in the verb itself ("microwave it": the microwave; "bin the
+    wrapper": the garbage bin): a verb made from a noun names where the object goes. Places
+    only: "dry the plates" does not name the ginger ale ``CanadaDry``."""
+    v = lemma(verb.lower(), "v")
+    if len(v) < 3:
+        return set()
+    return {
+        o.name
+        for o in env.objects
+        if o.affordances.intersection(PLACES) and (w := name_words(o.name).words) and w[-1] == v
+    }
 
 
 def expand_objects(objects: Iterable[str], plurals: Iterable[str], env: Environment) -> set[str]:
