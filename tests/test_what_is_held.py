@@ -1,7 +1,8 @@
-"""Three readings of "get the cup, ... bin the chips" in a home the training texts did not
-show: the training texts' word for a kind of thing counts when the home lacks the kind the
-word names best, the robot ends a clause holding what the text is about, and a new verb that
-names an object of the home ("bin") says where the object goes."""
+"""Readings of "get the cup, fill it with water and microwave it" and "bin the chips" in
+homes the training texts did not show: the training texts' word for a kind of thing counts
+when the home lacks the kind the word names best, the robot ends a clause holding what the
+text is about, a new verb that names a place of the home ("bin") says where the object goes,
+and "it" reads what the previous clause named before what its plan touched."""
 
 from __future__ import annotations
 
@@ -152,3 +153,15 @@ def test_bin_the_chips_in_the_demo_home(demo_model_file: Path) -> None:
     off["envlex"] = {**off.get("envlex", {}), "verb_objects": False}
     rep = Pipeline.from_config(off, model=demo_model_file).run("bin the chips", env)
     assert atom("In", "BagOfChips_1", "GarbageBin_1") not in rep.final.atoms
+
+
+def test_the_envlex_system_reads_anaphora_by_mention(demo_model_file: Path) -> None:
+    # "fill it with water" ends turning the tap's knob; "microwave it" still means the cup
+    assert EnvlexParts().anaphora_mentions and ABLATIONS["envlex-anaphora"] == "anaphora_mentions"
+    assert Pipeline.from_config(model=demo_model_file).system().config.mention_recency
+    off = dict(load_config())
+    off["envlex"] = {**off.get("envlex", {}), "anaphora_mentions": False}
+    assert not Pipeline.from_config(off, model=demo_model_file).system().config.mention_recency
+    paper = dict(load_config())
+    paper["run"] = {**paper.get("run", {}), "system": "paper"}
+    assert not Pipeline.from_config(paper, model=demo_model_file).system().config.mention_recency

@@ -41,6 +41,9 @@ class EnvlexParts:
     hold_described: bool = True
     # a new verb that names an object ("bin the chips"): forms putting the object there first
     verb_objects: bool = True
+    # an anaphor reads what the previous clause named as newer than what its plan touched
+    # (the ``[model] mention_recency`` reading, for the envlex rows)
+    anaphora_mentions: bool = True
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -86,6 +89,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-compounds": "compounds",
     "envlex-hold": "hold_described",
     "envlex-verb-objects": "verb_objects",
+    "envlex-anaphora": "anaphora_mentions",
 }
 
 
@@ -114,6 +118,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "compounds": "compound descriptions",
         "hold_described": "holding only what the text names",
         "verb_objects": "verbs that name an object",
+        "anaphora_mentions": "anaphora by mention",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

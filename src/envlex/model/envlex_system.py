@@ -36,6 +36,9 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
 * ``verb_objects`` — a verb the lexicon lacks that names a place of the home ("bin the
   chips") widens the search to that place, and the forms that put the object there come
   first (:func:`envlex.model.choice.verb_named_first`; on).
+* ``anaphora_mentions`` — after each clause, the objects its descriptions named come after
+  the objects its plan touched in what an anaphor reads (``[model] mention_recency``), so
+  "microwave it" after "fill it with water" means the cup, not the tap's knob (on).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -203,6 +206,8 @@ def make_envlex_system(
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
+    if chosen.anaphora_mentions:
+        system.config = replace(system.config, mention_recency=True)
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):
         system.comp.skip = AbsentObject(grounder)
     if chosen.compounds:
