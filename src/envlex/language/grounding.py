@@ -79,6 +79,9 @@ FEATURE_SOURCE: Mapping[str, str] = {
     "held_anaphor": "recency",
 }
 
+# positions in a feature tuple that the absence test reads
+_WORDNET, _ALIGNMENT = FEATURES.index("wordnet"), FEATURES.index("alignment")
+
 #: Weights of :meth:`Grounder.untrained`: hand-set, a category match above a state match.
 DEFAULT_WEIGHTS: Mapping[str, float] = {
     "category": 0.85,
@@ -257,11 +260,9 @@ class Grounder:
                 return None
         for o in env.objects:  # a WordNet kinship below 0.5 is only Wu-Palmer relatedness
             f = self.features(desc, o.name, env)
-            if f[2] >= 0.5:
-                return None
-            # the training texts' word for this kind of thing too (a glass, told "cup"):
+            # or the training texts' word for this kind of thing too (a glass, told "cup"):
             # at least half as likely as the category the word names best
-            if f[3] >= 0.5:
+            if f[_WORDNET] >= 0.5 or f[_ALIGNMENT] >= 0.5:
                 return None
         held = {w for names in states.values() for s in names for w in split_camel(s)}
         if any(wordnet_similarity(d.head, w) >= 0.5 for w in held):

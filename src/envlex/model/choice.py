@@ -97,10 +97,7 @@ def relation_first(
     placing word as one indicator among many, and the expected-Jaccard choice favours the
     forms most candidates share (walk there, pick it up), so "put the syrup in the fridge"
     could end with the syrup held next to the fridge."""
-    targets = relation_targets(clause, env, described)
-    if not targets:
-        return list(ranked)
-    return _stable_by(ranked, [-sum(t in c.form.postcondition for t in targets) for c in ranked])
+    return _holding_first(ranked, relation_targets(clause, env, described))
 
 
 def verb_named_first(
@@ -115,14 +112,12 @@ def verb_named_first(
     first = by_description(described).get(0)
     if first is None:
         return list(ranked)
-    targets = []
-    for obj in sorted(verb_named(clause.verb, env) - {first}):
-        pred = "In" if env.has(obj, "IsPlaceableIn") else "On"
-        if env.has(obj, f"IsPlaceable{pred}"):
-            targets.append(Literal(Atom(pred, (first, obj))))
-    if not targets:
-        return list(ranked)
-    return _stable_by(ranked, [-sum(t in c.form.postcondition for t in targets) for c in ranked])
+    # verb_named answers places only: one can put things in it, or else on it
+    targets = [
+        Literal(Atom("In" if env.has(obj, "IsPlaceableIn") else "On", (first, obj)))
+        for obj in sorted(verb_named(clause.verb, env) - {first})
+    ]
+    return _holding_first(ranked, targets)
 
 
 def number_agreement(
@@ -181,6 +176,14 @@ def by_description(described: Mapping[str, str]) -> dict[int, str]:
     """:func:`~envlex.model.features.described_objects`' answer by description: k → the
     best object of description k."""
     return {int(role[1:]): o for o, role in described.items() if role[1:].isdigit()}
+
+
+def _holding_first(ranked: Sequence[Scored], targets: Sequence[Literal]) -> list[Scored]:
+    """``ranked`` with the candidates that hold more of ``targets`` first (stable); unchanged
+    when there are no targets."""
+    if not targets:
+        return list(ranked)
+    return _stable_by(ranked, [-sum(t in c.form.postcondition for t in targets) for c in ranked])
 
 
 def _stable_by(ranked: Sequence[Scored], keys: Sequence[float]) -> list[Scored]:
