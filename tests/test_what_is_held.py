@@ -125,14 +125,48 @@ def test_forms_that_put_the_object_where_the_verb_says_come_first() -> None:
     # a verb that names nothing, or no candidate doing it: the order stays
     assert verb_named_first(ranked, clause("toss", "chips"), home(), described) == ranked
     assert verb_named_first(ranked[:2], clause("bin", "chips"), home(), described) == ranked[:2]
-    # the reranker asks only for a verb with no lexicon candidate (the search's forms)
     ranker = SparseRanker(np.zeros(N_FEATURES), ("va|put|+Grasping(Robot,x)",), np.array([1.0]))
     bin_it = clause("bin", "chips")
     on = Reranker(ranker, verb_objects=True)(bin_it, None, home(), ranked, described)
     assert on[0].form == ranked[2].form
-    entry = [replace(c, source="lexicon") for c in ranked]  # a known verb: not asked
-    kept = Reranker(ranker, verb_objects=True)(bin_it, None, home(), entry, described)
-    assert kept == entry
+    # a known verb too: what it was demonstrated doing may not say where the object goes
+    # (the corpus's "microwave" switches the microwave on; its keep Inside adds no In atom)
+    entry = [replace(c, source="lexicon") for c in ranked]
+    known = Reranker(ranker, verb_objects=True)(bin_it, None, home(), entry, described)
+    assert known[0].form == ranked[2].form
+    assert Reranker(ranker)(bin_it, None, home(), entry, described) == entry  # switched off
+
+
+def test_the_search_of_a_known_verb_pairs_what_goes_into_the_place_it_names() -> None:
+    """With ``named`` (the envlex system's search for every verb) the place the verb names is
+    referred to, and its placing literal, which the demonstrations make rare and so low
+    scored, is paired with every other literal before the conjunction rounds."""
+    from envlex.semantics.logical_form import LogicalForm
+    from envlex.semantics.search import search
+    from envlex.world.environment import Literal
+
+    class Best:
+        def best(self, d: Description, env: Environment, ctx: object = None) -> str | None:
+            return "Glass_1" if d.head == "glass" else None
+
+    into = Literal(atom("In", "Glass_1", "Microwave"))
+    near = Literal(atom("Near", "Robot", "Microwave"))
+
+    def score(form: LogicalForm) -> float:  # In atoms score low, as the corpus counts them
+        return -5.0 if into in form.postcondition else 1.0 / len(form.postcondition)
+
+    heat = clause("microwave", "glass")
+    assert "Microwave" in referred_objects(heat, None, home(), Best(), named=True)
+    assert "Microwave" not in referred_objects(heat, None, home(), Best())
+
+    def found(named: bool, expand: bool) -> set[frozenset[Literal]]:  # no conjunction rounds
+        res = search(heat, None, home(), Best(), score, "m", beam=50, max_rounds=0,
+                     named=named, expand=expand, canonical=False)  # fmt: skip
+        return {f.postcondition for f in res.forms}
+
+    named, widened = found(True, False), found(False, True)
+    assert frozenset({into, near}) in named and frozenset({into}) in widened
+    assert not any(into in p and len(p) > 1 for p in widened)
 
 
 def test_both_are_switches_of_the_envlex_system_with_rows() -> None:

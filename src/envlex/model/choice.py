@@ -107,8 +107,9 @@ def verb_named_first(
     object the verb names first (in their order otherwise): "bin the chips" →
     ``(In BagOfChips_1 GarbageBin_1)``, "microwave the ramen" → ``(In InstantRamen_1
     Microwave)`` (:func:`envlex.semantics.search.verb_named`); unchanged when no candidate
-    does. For a verb the lexicon does not know: the search proposes those literals, and
-    nothing the ranker learned tells a verb that names a place from one that does not."""
+    does. The search proposes those literals, and nothing the ranker learned tells a verb
+    that names a place from one that does not; nor do a known verb's demonstrations always
+    (the corpus's "microwave" turns the microwave on, and its keep Inside adds no In atom)."""
     first = by_description(described).get(0)
     if first is None:
         return list(ranked)

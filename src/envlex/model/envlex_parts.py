@@ -117,7 +117,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "number_agreement": "number agreement",
         "compounds": "compound descriptions",
         "hold_described": "holding only what the text names",
-        "verb_objects": "verbs that name an object",
+        "verb_objects": "verbs that name a place",
         "anaphora_mentions": "anaphora by mention",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"

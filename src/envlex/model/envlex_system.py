@@ -33,9 +33,11 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
 * ``hold_described`` — with the sparse ranker, when the text describes a graspable object,
   candidates that end holding a graspable object of a kind no description names go last
   (:func:`envlex.model.choice.held_described`; on: "get the cup" takes the cup);
-* ``verb_objects`` — for a verb the lexicon lacks that names a place of the home ("bin the
-  chips"; the widened search refers to such a place in any case), the forms that put the
-  object there come first (:func:`envlex.model.choice.verb_named_first`; on);
+* ``verb_objects`` — a verb that names a place of the home ("bin the chips", "microwave
+  it") has the search refer to that place and pair what would go in or on it with every
+  other literal (``InferenceConfig.search_named``; the widened search of a verb the lexicon
+  lacks refers to it in any case), and the forms that put the object there come first
+  (:func:`envlex.model.choice.verb_named_first`; on);
 * ``anaphora_mentions`` — after each clause, the objects its descriptions named come after
   the objects its plan touched in what an anaphor reads (``[model] mention_recency``), so
   "microwave it" after "fill it with water" means the cup, not the tap's knob (on).
@@ -206,6 +208,8 @@ def make_envlex_system(
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
+    if chosen.verb_objects:
+        system.config = replace(system.config, search_named=True)
     if chosen.anaphora_mentions:
         system.config = replace(system.config, mention_recency=True)
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):

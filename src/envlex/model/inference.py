@@ -78,6 +78,8 @@ class InferenceConfig:
     # objects, parts, hosts and supports (semantics.search.expand_objects; the envlex system's
     # when its ranker was trained so, not the paper's)
     search_expand: bool = False
+    # any verb's search also refers to the places it names (semantics.search.verb_named)
+    search_named: bool = False
     max_entries: int = 40  # most frequent lexicon entries instantiated per verb
     # a verb back-off form keeps only its literals about an object the clause describes
     # ("described", or true: argmax ρ per description) or that the search refers to
@@ -339,6 +341,7 @@ def _candidates(
             ctx=gctx,
             states=states,
             expand=cfg.search_expand and not entries,
+            named=cfg.search_named,
             canonical=False,  # numbered canonically when chosen (infer): most are not
         )
         explored += int(res.explored)

@@ -287,8 +287,8 @@ class Reranker:
     ``agree_number``: before that, those that involve more objects of a described kind than
     the text names go last (:func:`envlex.model.choice.number_agreement`); ``hold_described``:
     before that, those that end holding a graspable object no description names
-    (:func:`envlex.model.choice.held_described`). ``verb_objects``: for a verb with no
-    lexicon candidate, those that put the object where the verb names come first
+    (:func:`envlex.model.choice.held_described`). ``verb_objects``: those that put the object
+    in or on the place the verb names come first, for a known verb too
     (:func:`envlex.model.choice.verb_named_first`)."""
 
     ranker: SparseRanker
@@ -322,7 +322,7 @@ class Reranker:
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
                 ordered = by_expected_jaccard(ordered, self.temperature)
-        if self.verb_objects and not any(c.source == "lexicon" for c in ordered):
+        if self.verb_objects:
             ordered = verb_named_first(ordered, clause, env, described or {})
         if self.hold_described:
             ordered = held_described(ordered, env, described or {})

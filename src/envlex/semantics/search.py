@@ -89,9 +89,11 @@ def referred_objects(
     grounder: Grounder | None,
     ctx: Context = None,
     expand: bool = False,
+    named: bool = False,
 ) -> tuple[str, ...]:
     """The argmax-ρ object of every description of ``clause`` and ``prev_clause``, sorted;
-    ``expand``: with :func:`expand_objects`'s additions."""
+    ``expand``: with :func:`expand_objects`'s additions; ``named`` (implied by ``expand``):
+    with the places the verb names (:func:`verb_named`)."""
     out: set[str] = set()
     plurals: list[str] = []
     for c in (clause, prev_clause):
@@ -105,8 +107,10 @@ def referred_objects(
                 out.add(obj)
                 if expand and plural(d):
                     plurals.append(obj)
+    if expand or named:
+        out |= verb_named(clause.verb, env)
     if expand:
-        out = expand_objects(out | verb_named(clause.verb, env), plurals, env)
+        out = expand_objects(out, plurals, env)
     return tuple(sorted(out))
 
 
@@ -202,6 +206,7 @@ def search(
     max_candidates: int = 2000,
     max_atoms: int | None = 4,
     expand: bool = False,
+    named: bool = False,
     canonical: bool = True,
 ) -> SearchResult:
     """Section 7's search: the ``beam`` best forms found for ``clause`` in ``env``, best first.
@@ -210,13 +215,14 @@ def search(
     a category to its state names (see :func:`envlex.semantics.lexicon.state_catalog`);
     ``max_rounds`` caps the conjunction rounds, ``max_candidates`` the conjunctions scored in
     one round (pairs with the best frontier forms first) and ``max_atoms`` their size
-    (``None``: no cap); ``expand`` widens the referred objects (:func:`expand_objects`);
+    (``None``: no cap); ``expand`` widens the referred objects (:func:`expand_objects`),
+    ``named`` adds the places the verb names (:func:`verb_named`);
     ``canonical=False`` returns the scored forms, whose variables are not numbered canonically
     (:func:`canonical_form` numbers them; the postconditions and φ are the same).
     The caps keep a clause's search well under a second with the model's
     features; without them a clause naming five objects can score ten thousand forms.
     """
-    objects = referred_objects(clause, prev_clause, env, grounder, ctx, expand)
+    objects = referred_objects(clause, prev_clause, env, grounder, ctx, expand, named)
     pool: dict[Postcondition, tuple[float, str, LogicalForm]] = {}
 
     def add(post: Postcondition) -> float:
@@ -227,6 +233,17 @@ def search(
 
     for lit in candidate_literals(objects, env, states):
         add(frozenset([lit]))
+    if named:
+        # What goes in or on a place the verb names ("microwave it") is what the verb does,
+        # but such literals are rare in the demonstrations, so they score too low for the
+        # rounds to pair them: each is paired with every other literal here.
+        places = verb_named(clause.verb, env)
+        singles = sorted(pool, key=_post_key)
+        for t in [p for p in singles if _puts_into(p, places)]:
+            for other in singles:
+                post = t | other
+                if post not in pool and physically_plausible(post, env, states):
+                    add(post)
     explored = len(pool)
     best = max((v[0] for v in pool.values()), default=float("-inf"))
     frontier = set(pool)
@@ -265,6 +282,13 @@ def search(
     else:  # the scored forms: the caller numbers the variables of those it keeps
         forms = [pool[p][2] for p in ranked]
     return SearchResult(forms, explored, rounds, objects)
+
+
+def _puts_into(post: Postcondition, places: set[str]) -> bool:
+    return any(
+        lit.positive and lit.atom.pred in ("In", "On") and lit.atom.args[1] in places
+        for lit in post
+    )
 
 
 def canonical_form(verb: str, post: Postcondition) -> LogicalForm:
