@@ -152,7 +152,7 @@ def test_envlex_rows_on_a_test_text(corpus) -> None:  # noqa: ANN001
     assert backoff.comp.extra_entries is not None and backoff.comp.execute is None
     default = setup.system(select_rows("envlex")[0])
     assert default.comp.extra_entries is None and default.comp.execute is None
-    assert default.comp.planning.shaping == ("learned_style",)
+    assert default.comp.planning.shaping == ("eliminate_actions", "learned_style")
     assert default.comp.rerank is not None and model.ranker is not None
     assert model.ranker.meta["lists"] > 0 and model.ranker.verbs
     assert setup.system(select_rows("envlex-ranker")[0]).comp.rerank is None

@@ -70,7 +70,9 @@ def test_a_door_closed_only_to_be_opened_again_stays_open() -> None:
     # that open_containers adds after the grasp would be undone right away.
     env = _kitchen(atom("In", "Coke_1", "Fridge"))
     plan = _acts("moveto Coke_1", "grasp Coke_1", "moveto Fridge", "open FridgeLeftDoor")
-    out = [str(a) for a in shape(env, plan, SIM, DEFAULT_STEPS)]
+    goal = [Literal(atom("state", "Fridge", "LeftDoorIsOpen"))]
+    goal.append(Literal(atom("Grasping", "Robot", "Coke_1")))
+    out = [str(a) for a in shape(env, plan, SIM, DEFAULT_STEPS, goal=goal)]
     assert "close FridgeLeftDoor" not in out and out.count("open FridgeLeftDoor") == 1
     assert out.index("open FridgeLeftDoor") < out.index("grasp Coke_1")
     after = SIM.run(env, _acts(*out))
@@ -95,7 +97,8 @@ def test_a_step_that_would_change_the_outcome_keeps_the_plan() -> None:
     env = _kitchen()
     plan = _acts("moveto Sink")  # nothing needs the move: it stays
     assert interleave_moves(env, plan, SIM) == tuple(plan)
-    assert shape(env, plan, SIM, DEFAULT_STEPS) == tuple(plan)
+    near = [Literal(atom("Near", "Robot", "Sink"))]
+    assert shape(env, plan, SIM, DEFAULT_STEPS, goal=near) == tuple(plan)
 
 
 def test_configured_steps_read_and_checked() -> None:
@@ -114,7 +117,7 @@ def test_defaults_agree_with_the_shipped_configuration() -> None:
     from envlex.config import load_config
 
     assert configured_steps(load_config()) == DEFAULT_STEPS
-    assert set(DEFAULT_STEPS) <= set(shaping.STEPS)
+    assert set(DEFAULT_STEPS) <= {*shaping.STEPS, *shaping.GOAL_STEPS}
 
 
 def test_solve_goal_shapes_the_plan_and_keeps_the_planners() -> None:
@@ -171,6 +174,6 @@ def test_release_unasked_lets_go_of_what_the_goal_does_not_hold() -> None:
 def test_the_envlex_system_keeps_release_unasked_after_its_learned_style() -> None:
     from envlex.model.envlex_system import learned_shaping
 
-    assert learned_shaping(DEFAULT_STEPS) == ("learned_style",)
-    steps = configured_steps({"planning": {"shaping": [*DEFAULT_STEPS, "release_unasked"]}})
+    assert learned_shaping(DEFAULT_STEPS) == ("eliminate_actions", "learned_style")
+    steps = configured_steps({"planning": {"shaping": ["interleave_moves", "release_unasked"]}})
     assert learned_shaping(steps) == ("learned_style", "release_unasked")

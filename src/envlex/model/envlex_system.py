@@ -69,6 +69,7 @@ from envlex.model.envlex_parts import (
 from envlex.model.ranker import Reranker
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model
+from envlex.planning.eliminate import ELIMINATE_ACTIONS
 from envlex.planning.planners import PlanResult, PlanStatus
 from envlex.planning.realize import DemonstrationIndex, How, realize
 from envlex.planning.shaping import LEARNED_STYLE, RELEASE_UNASKED
@@ -160,9 +161,11 @@ class AbsentObject:
 
 
 def learned_shaping(configured: tuple[str, ...]) -> tuple[str, ...]:
-    """The envlex system's plan shaping: the learned style in place of the hand steps, then
-    :data:`~envlex.planning.shaping.RELEASE_UNASKED` when the configuration names it."""
-    return (LEARNED_STYLE, *(s for s in configured if s == RELEASE_UNASKED))
+    """The envlex system's plan shaping: the learned style in place of the hand steps, after
+    :data:`~envlex.planning.eliminate.ELIMINATE_ACTIONS` and before
+    :data:`~envlex.planning.shaping.RELEASE_UNASKED` when the configuration names them."""
+    first = tuple(s for s in configured if s == ELIMINATE_ACTIONS)
+    return (*first, LEARNED_STYLE, *(s for s in configured if s == RELEASE_UNASKED))
 
 
 def make_envlex_system(

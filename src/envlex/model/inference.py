@@ -102,7 +102,7 @@ class InferenceConfig:
         if moved:
             raise InputError(
                 f"[model] {', '.join(moved)}: plan shaping is a planning step now; list the "
-                'steps in [planning] shaping = ["interleave_moves", "open_containers"]'
+                'steps in [planning] shaping, e.g. ["interleave_moves", "open_containers"]'
             )
         known = {k: cfg[k] for k in cls.__dataclass_fields__ if k in cfg}
         if known.get("backoff_trim", False) not in (False, True, "described", "referred"):

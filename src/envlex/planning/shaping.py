@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from envlex.errors import InputError
+from envlex.planning.eliminate import ELIMINATE_ACTIONS, eliminate_actions
 from envlex.protocols import Simulator
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Atom, Environment, Literal
@@ -200,6 +201,8 @@ LEARNED_STYLE = "learned_style"
 
 #: The step that needs the goal (:func:`release_unasked`).
 RELEASE_UNASKED = "release_unasked"
+#: The steps that take the goal (besides the learned style).
+GOAL_STEPS: tuple[str, ...] = (ELIMINATE_ACTIONS, RELEASE_UNASKED)
 
 
 def release_unasked(
@@ -265,11 +268,11 @@ def _core(e: Environment) -> frozenset[Atom]:
 
 def check_steps(names: Sequence[str]) -> tuple[str, ...]:
     """``names`` as a tuple, or :class:`InputError` naming an unknown step."""
-    unknown = [n for n in names if n not in STEPS and n not in (LEARNED_STYLE, RELEASE_UNASKED)]
+    unknown = [n for n in names if n not in STEPS and n not in (LEARNED_STYLE, *GOAL_STEPS)]
     if unknown:
         raise InputError(
             f"[planning] shaping: unknown step(s) {', '.join(map(repr, unknown))}; "
-            f"known: {', '.join([*STEPS, LEARNED_STYLE, RELEASE_UNASKED])}"
+            f"known: {', '.join([*STEPS, LEARNED_STYLE, *GOAL_STEPS])}"
         )
     return tuple(names)
 
@@ -292,10 +295,11 @@ def shape(
             if style is None:
                 raise ValueError(f"shaping step {LEARNED_STYLE!r} needs a style")
             acts = style.apply(env, acts, simulator, goal)
-        elif name == RELEASE_UNASKED:
+        elif name in GOAL_STEPS:
             if goal is None:
-                raise ValueError(f"shaping step {RELEASE_UNASKED!r} needs the goal")
-            acts = release_unasked(env, acts, simulator, goal)
+                raise ValueError(f"shaping step {name!r} needs the goal")
+            step = release_unasked if name == RELEASE_UNASKED else eliminate_actions
+            acts = step(env, acts, simulator, goal)
         else:
             acts = STEPS[name](env, acts, simulator)
     # A step may close a door that the planner's plan opens again later: drop both.
@@ -304,7 +308,7 @@ def shape(
 
 #: The steps of ``data/envlex.toml``'s ``[planning] shaping`` (used when a configuration has no
 #: ``[planning]`` table; a test checks the two agree).
-DEFAULT_STEPS: tuple[str, ...] = ("interleave_moves", "open_containers")
+DEFAULT_STEPS: tuple[str, ...] = (ELIMINATE_ACTIONS, "interleave_moves", "open_containers")
 
 
 def configured_steps(config: Mapping[str, Any] | None) -> tuple[str, ...]:

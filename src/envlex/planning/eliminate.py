@@ -1,0 +1,65 @@
+"""Greedy action elimination: a plan without the actions its goal does not need.
+
+The default planner's search is greedy (best-first on the FF heuristic), so its plans can
+take a detour the goal never asked for. Asked to leave a glass of water on the sink with the
+tap on, it walked to the fridge and pressed the dispenser's button first, then placed the glass
+and turned the tap, which fills it anyway. Each detour is an action a demonstration lacks
+(IED) and a change the instruction did not ask for (END).
+
+Greedy action elimination (Nakhost and Müller, ICAPS 2010) removes them: drop one action and
+every later action that no longer applies; keep the shorter plan when it still reaches the
+goal; go on from the same position, until no action can go. It checks plans in the simulator,
+so the domain's conditional effects (a tap that fills what stands on its sink) are what decide.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+from envlex.protocols import Simulator
+from envlex.world.action import Action
+from envlex.world.environment import Environment, Literal
+
+#: The shaping step's name (``[planning] shaping``).
+ELIMINATE_ACTIONS = "eliminate_actions"
+
+
+def eliminate_actions(
+    env: Environment, actions: Sequence[Action], sim: Simulator, goal: Iterable[Literal]
+) -> tuple[Action, ...]:
+    """``actions`` without each action whose removal (with the later actions that then no
+    longer apply) still reaches ``goal`` from ``env``, tried first to last; ``actions``
+    itself when no action can go, or when the plan does not reach ``goal`` to begin with."""
+    acts = tuple(actions)
+    goal = frozenset(goal)
+    if not acts or not _reaches(env, acts, sim, goal):
+        return acts
+    i = 0
+    while i < len(acts):
+        shorter = _without(env, acts, i, sim)
+        if _reaches(env, shorter, sim, goal):
+            acts = shorter  # the action at ``i`` is a new one now: try it too
+        else:
+            i += 1
+    return acts
+
+
+def _without(
+    env: Environment, acts: tuple[Action, ...], i: int, sim: Simulator
+) -> tuple[Action, ...]:
+    """``acts`` without ``acts[i]`` and without the later actions that then do not apply."""
+    cur = sim.run(env, acts[:i]).env
+    kept = list(acts[:i])
+    for act in acts[i + 1 :]:
+        step = sim.step(cur, act)
+        if step.applicable:
+            kept.append(act)
+            cur = step.env
+    return tuple(kept)
+
+
+def _reaches(
+    env: Environment, acts: tuple[Action, ...], sim: Simulator, goal: frozenset[Literal]
+) -> bool:
+    run = sim.run(env, acts)
+    return not run.inapplicable and run.env.holds(goal)
