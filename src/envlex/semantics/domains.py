@@ -150,18 +150,38 @@ def _body_domains(
         by_var = _variable_literals(body, variables)
         objs = [n for n in env.names if n != ROBOT]
         atoms = _atom_index(env)
+        fits = _fit_memo(env)
         table: Domains = {}
         for v, lits in by_var.items():
-            fit = [o for o in objs if _fits_unary(v, o, lits, env, states)]
+            # what fits depends only on the variable's roles: shared by the bodies of the home
+            roles = (frozenset(_role(v, lit) for lit in lits), id(states))
+            fitted = fits.get(roles)
+            if fitted is None or fitted[0] is not states:
+                fit = [o for o in objs if _fits_unary(v, o, lits, env, states)]
+                fitted = fits[roles] = (states, fit)
+            fit = fitted[1]
             table[v] = (fit, [o for o in fit if _informative(v, o, lits, atoms)])
         found = memo[key] = (states, table)
     return found[1]
+
+
+def _role(var: str, lit: Literal) -> tuple[str, str | int]:
+    # what _fits_unary reads of a literal for a variable: a state's name, else the predicate
+    # and the variable's position
+    a = lit.atom
+    return ("state", a.args[1]) if a.pred == "state" else (a.pred, a.args.index(var))
 
 
 @lru_cache(maxsize=64)
 def _domain_memo(env: Environment) -> dict[tuple[object, ...], tuple[Any, Domains]]:
     # one per environment, like the atom index: the states table is kept with each value,
     # so that an id reused by another table is not mistaken for it
+    return {}
+
+
+@lru_cache(maxsize=64)
+def _fit_memo(env: Environment) -> dict[tuple[object, ...], tuple[Any, list[str]]]:
+    # the objects that fit a variable's roles (_role), per environment, as _domain_memo
     return {}
 
 

@@ -28,11 +28,11 @@ was used is counted in :data:`STATS`.
 
 from __future__ import annotations
 
-import itertools
 from collections import Counter
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from operator import itemgetter
+from typing import Any, cast
 
 from envlex.language.grounding import GroundingContext
 from envlex.protocols import Grounder
@@ -177,16 +177,78 @@ def _valid_forms(
     return out
 
 
-#: How a body literal is grounded from a mapping's objects (predicate, arguments, sign, the
-#: object position of each argument or -1, the positions it uses) and its judgements so far.
-_LiteralPlan = tuple[
-    str,
-    tuple[str, ...],
-    bool,
-    tuple[int, ...],
-    tuple[int, ...],
-    dict[tuple[str, ...], tuple[Literal, bool, bool]],
-]
+#: A grounded body literal: the literal, whether it is plausible, whether it holds already.
+_Judged = tuple[Literal, bool, bool]
+
+
+@dataclass(frozen=True)
+class _LiteralPlan:
+    """How a body literal is grounded from a mapping's objects, and its judgements so far.
+
+    ``slots`` is the object position of each argument or -1 (kept as it is), ``used`` the
+    positions it reads; ``key`` picks them out of a mapping's objects (the object itself for
+    one position, a tuple for several), the key of ``judged``."""
+
+    pred: str
+    args: tuple[str, ...]
+    positive: bool
+    slots: tuple[int, ...]
+    used: tuple[int, ...]
+    key: Callable[[Sequence[str]], Hashable]
+    judged: dict[Hashable, _Judged]
+
+    def judge(self, objs: Sequence[str], env: Environment, states: StateTable | None) -> _Judged:
+        """The literal grounded by ``objs``: grounded, judged plausible and tested against
+        ``env`` once per assignment of the variables it uses (and once per ground literal for
+        every entry in ``env``, see :func:`_judgements`)."""
+        key = self.key(objs)
+        found = self.judged.get(key)
+        if found is None:
+            args = self.args
+            ground = tuple(
+                [objs[i] if i >= 0 else x for i, x in zip(self.slots, args, strict=True)]
+            )
+            memo = _judgements(env, states)
+            lit_key = (self.pred, ground, self.positive)
+            found = memo.get(lit_key)
+            if found is None:
+                glit = shared_literal(self.pred, ground, self.positive)
+                ok = literal_plausible(glit, env, states)
+                found = memo[lit_key] = (glit, ok, glit.holds(env.atoms))
+            self.judged[key] = found
+        return found
+
+
+_LiteralKey = tuple[str, tuple[str, ...], bool]
+_LAST_JUDGED: list[tuple[Environment, StateTable | None, dict[_LiteralKey, _Judged]]] = []
+
+
+def _judgements(env: Environment, states: StateTable | None) -> dict[_LiteralKey, _Judged]:
+    # The entries of a verb (and the widened cuts of one) ground many of the same literals
+    # in the same environment: judged once for all of them, for the last env and states.
+    if _LAST_JUDGED and _LAST_JUDGED[0][0] is env and _LAST_JUDGED[0][1] is states:
+        return _LAST_JUDGED[0][2]
+    memo: dict[_LiteralKey, _Judged] = {}
+    _LAST_JUDGED[:] = [(env, states, memo)]
+    return memo
+
+
+def _no_key(objs: Sequence[str]) -> Hashable:
+    return ()
+
+
+def _literal_plans(entry: LexicalEntry) -> list[_LiteralPlan]:
+    position = {v: i for i, v in enumerate(entry.variables)}
+    plans = []
+    for lit in entry.body:
+        a = lit.atom
+        # as logical_form.substitute grounds it: variables at object positions, the rest kept
+        objects = object_positions(a)
+        slots = tuple(position.get(x, -1) if i in objects else -1 for i, x in enumerate(a.args))
+        used = tuple(i for i in slots if i >= 0)
+        key = itemgetter(*used) if used else _no_key
+        plans.append(_LiteralPlan(a.pred, a.args, lit.positive, slots, used, key, {}))
+    return plans
 
 
 def _valid_mappings(
@@ -198,56 +260,79 @@ def _valid_mappings(
     """The injective mappings within ``domains`` whose postcondition is plausible and no
     no-op, once per postcondition, in the order of ``itertools.product``.
 
-    A body literal depends only on its own variables: it is grounded, judged plausible and
-    tested against ``env`` once per assignment of those, not once per whole mapping (the
-    whole postcondition is what :meth:`LexicalEntry.ground` gives)."""
+    A body literal depends only on its own variables: it is judged once per assignment of
+    those, not once per whole mapping (the whole postcondition is what
+    :meth:`LexicalEntry.ground` gives). The mappings are enumerated depth first, variable
+    by variable in product order, and a literal is judged as soon as its last variable has
+    an object: an implausible one cuts every mapping extending the assignment at once."""
     variables = entry.variables
-    position = {v: i for i, v in enumerate(variables)}
-    atoms = env.atoms
-    memo: dict[Literal, bool] = {}
-    # per body literal: how to ground it from a mapping's objects, and what was found so far
-    plans: list[_LiteralPlan] = []
-    for lit in entry.body:
-        a = lit.atom
-        # as logical_form.substitute grounds it: variables at object positions, the rest kept
-        objects = object_positions(a)
-        slots = tuple(position.get(x, -1) if i in objects else -1 for i, x in enumerate(a.args))
-        used = tuple(i for i in slots if i >= 0)
-        plans.append((a.pred, a.args, lit.positive, slots, used, {}))
+    n = len(variables)
     out: list[Mapped] = []
-    seen: set[Postcondition] = set()
     # Every literal judged plausible, physically_plausible asks only whether two literals
     # clash (one object on two things, held and put, an atom and its negation): with an
     # injective mapping to objects other than the robot, two arguments are equal exactly
     # when they are in the body, so the answer is the body's, for every mapping.
     if not consistent_literals(entry.body):
         return out
-    for objs in itertools.product(*(domains[v] for v in variables)):
-        if len(set(objs)) != len(objs):
+    doms = [domains[v] for v in variables]
+    if any(not d for d in doms):
+        return out  # no mapping at all
+    plans = _literal_plans(entry)
+    # per variable d, the literals judged once it has its object (body index, key, plan);
+    # those without variables are judged here, once
+    checks: list[list[tuple[int, Callable[[Sequence[str]], Hashable], _LiteralPlan]]]
+    checks = [[] for _ in range(n)]
+    chosen: list[Literal | None] = [None] * len(plans)
+    objs: list[str] = [""] * n
+    noop = True
+    for i, plan in enumerate(plans):
+        if plan.used:
+            checks[max(plan.used)].append((i, plan.key, plan))
             continue
-        lits = []
-        plausible, noop = True, True
-        for pred, args, positive, slots, used, judged in plans:
-            key = tuple([objs[i] for i in used])
-            found = judged.get(key)
-            if found is None:
-                ground = tuple([objs[i] if i >= 0 else x for i, x in zip(slots, args, strict=True)])
-                glit = shared_literal(pred, ground, positive)
-                ok = memo[glit] = literal_plausible(glit, env, states)
-                found = judged[key] = (glit, ok, glit.holds(atoms))
-            if not found[1]:  # an implausible literal: physically_plausible would say no
-                plausible = False
-                break
-            noop = noop and found[2]
-            lits.append(found[0])
-        if not plausible or noop:
-            continue
-        post = frozenset(lits)
+        glit, ok, holds = plan.judge(objs, env, states)
+        if not ok:
+            return out
+        chosen[i] = glit
+        noop = noop and holds
+    seen: set[Postcondition] = set()
+
+    def leaf(noop: bool) -> None:
+        if noop:
+            return
+        # the literals in body order, as the product's mapping-by-mapping grounding had them
+        post = cast(Postcondition, frozenset(chosen))  # every literal is chosen at a leaf
         if post in seen:
-            continue
+            return
         seen.add(post)
         # the variables are sorted (objects_of): the items are sorted already
         out.append((tuple(zip(variables, objs, strict=True)), post))
+
+    def visit(d: int, noop: bool) -> None:
+        last = d == n - 1
+        mine = checks[d]
+        before = objs[:d]
+        for o in doms[d]:
+            if o in before:  # not injective
+                continue
+            objs[d] = o
+            here = noop
+            for i, key, plan in mine:
+                # the memo is read here, not in judge: most literals are judged already
+                found = plan.judged.get(key(objs)) or plan.judge(objs, env, states)
+                if not found[1]:  # implausible: so is every mapping extending this assignment
+                    break
+                chosen[i] = found[0]
+                here = here and found[2]
+            else:
+                if last:
+                    leaf(here)
+                else:
+                    visit(d + 1, here)
+
+    if n:
+        visit(0, noop)
+    else:
+        leaf(noop)
     return out
 
 

@@ -33,7 +33,17 @@ def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
     the knob that lights it. What "the stove is on" or "the fridge door is open" means in
     ``env``, read off the wiring (cached per object tuple, which every environment a plan
     passes through shares)."""
-    return _switches(env.objects)
+    objects = env.objects
+    # The lru_cache hashes the whole tuple of objects on every call, and plausibility asks
+    # thousands of times per clause for the same tuple: the last one is kept by identity.
+    if _LAST and _LAST[0][0] is objects:
+        return _LAST[0][1]
+    found = _switches(objects)
+    _LAST[:] = [(objects, found)]
+    return found
+
+
+_LAST: list[tuple[tuple[ObjectInfo, ...], Mapping[str, tuple[Switch, ...]]]] = []
 
 
 @lru_cache(maxsize=256)
