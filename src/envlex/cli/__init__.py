@@ -83,11 +83,23 @@ def _terminate(signum: int, frame: object) -> None:
 GC_THRESHOLD = 20_000
 
 
+#: Whether this process ends when the command does (set by :func:`entry`).
+_ENDS_WITH_COMMAND = False
+
+
+def ends_with_command() -> bool:
+    """Whether the process ends when the command does (it runs :func:`entry`): what the
+    command made may then be left out of the cyclic collector's reach."""
+    return _ENDS_WITH_COMMAND
+
+
 def entry() -> int:
     """The ``envlex`` process (console script, ``python -m envlex``): :func:`main` with the
     collector tuned for a process that ends when the command does."""
     import gc
 
+    global _ENDS_WITH_COMMAND
+    _ENDS_WITH_COMMAND = True
     gc.set_threshold(GC_THRESHOLD, *gc.get_threshold()[1:])
     try:
         return main()

@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
 
+from envlex.cli import ends_with_command
 from envlex.config import load_config
 from envlex.errors import InputError
 from envlex.pipeline import (
@@ -167,6 +168,11 @@ def _no_cycle_collection() -> Iterator[None]:
         yield
     finally:
         if was_on:
+            if ends_with_command():
+                # Re-enabled, the collector's first run would scan everything the instruction
+                # made (tens of milliseconds) only to find it alive: entry() moves it out of
+                # reach at exit anyway, so it is moved now.
+                gc.freeze()
             gc.enable()
 
 
