@@ -220,16 +220,19 @@ class _LiteralPlan:
 
 
 _LiteralKey = tuple[str, tuple[str, ...], bool]
-_LAST_JUDGED: list[tuple[Environment, StateTable | None, dict[_LiteralKey, _Judged]]] = []
+_Last = tuple[Environment, StateTable | None, dict[_LiteralKey, _Judged]]
+_LAST_JUDGED: list[_Last | None] = [None]
 
 
 def _judgements(env: Environment, states: StateTable | None) -> dict[_LiteralKey, _Judged]:
     # The entries of a verb (and the widened cuts of one) ground many of the same literals
     # in the same environment: judged once for all of them, for the last env and states.
-    if _LAST_JUDGED and _LAST_JUDGED[0][0] is env and _LAST_JUDGED[0][1] is states:
-        return _LAST_JUDGED[0][2]
+    # One read of the slot and one write, so that threads (envlex serve) never mix homes.
+    last = _LAST_JUDGED[0]
+    if last is not None and last[0] is env and last[1] is states:
+        return last[2]
     memo: dict[_LiteralKey, _Judged] = {}
-    _LAST_JUDGED[:] = [(env, states, memo)]
+    _LAST_JUDGED[0] = (env, states, memo)
     return memo
 
 

@@ -35,15 +35,17 @@ def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
     passes through shares)."""
     objects = env.objects
     # The lru_cache hashes the whole tuple of objects on every call, and plausibility asks
-    # thousands of times per clause for the same tuple: the last one is kept by identity.
-    if _LAST and _LAST[0][0] is objects:
-        return _LAST[0][1]
+    # thousands of times per clause for the same tuple: the last one is kept by identity
+    # (one read of the slot and one write, so that threads never mix homes).
+    last = _LAST[0]
+    if last is not None and last[0] is objects:
+        return last[1]
     found = _switches(objects)
-    _LAST[:] = [(objects, found)]
+    _LAST[0] = (objects, found)
     return found
 
 
-_LAST: list[tuple[tuple[ObjectInfo, ...], Mapping[str, tuple[Switch, ...]]]] = []
+_LAST: list[tuple[tuple[ObjectInfo, ...], Mapping[str, tuple[Switch, ...]]] | None] = [None]
 
 
 @lru_cache(maxsize=256)
