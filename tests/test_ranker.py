@@ -43,7 +43,8 @@ def test_indicators_name_verb_literals_heads_and_no_ops() -> None:
     state = indicators(roles, lf("(state Cup_1 Water)"), "search")
     assert "rg|+state(d0)" in state  # a state literal's role without its state name
     families = {n.split("|")[0] for n in names + walk + state}
-    assert families == set(FAMILIES) - {"rw"}  # every family, no other (rw needs a relation)
+    # every family, no other (rw needs a relation word, pt a particle)
+    assert families == set(FAMILIES) - {"rw", "pt"}
 
 
 def test_verb_roles_say_which_described_objects_a_known_verb_changes() -> None:
@@ -232,13 +233,43 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True, True, True, True, True) == ()
-    assert _dropped(True, True) == ("wp", "lx", "rw", "vr")
-    assert _dropped(False, True, True, True, True, True) == ("rg",)
-    assert _dropped(True, False, True, True, True, True) == ("ws",)
-    assert _dropped(True, True, True, True, True) == ("vr",)
-    assert _dropped(True, True, True, True, verb_roles=True) == ("rw",)
-    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw", "vr")
+    assert _dropped(True, True, True, True, True, True, True) == ()
+    assert _dropped(True, True, True, True, True, True) == ("pt",)
+    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt")
+    assert _dropped(False, True, True, True, True, True, True) == ("rg",)
+    assert _dropped(True, False, True, True, True, True, True) == ("ws",)
+    assert _dropped(True, True, True, True, True, particles=True) == ("vr",)
+    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == ("rw",)
+    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw", "vr", "pt")
+
+
+def test_particle_indicators_pair_the_verbs_particle_with_what_changes() -> None:
+    """pt: the particle (the parse's, or the word after the verb in the sentence when the
+    corpus parse dropped it) × each literal's sign and predicate, a state literal's state
+    name, and ``match`` when the state name holds the particle: "turn on" and "turn off"
+    differ in the sign, whatever the verb."""
+    env = kitchen()
+    on = Clause("turn", (Description("TV", "TV"),), (), ". Turn on the TV")
+    ctx = rank_context(on, None, env.atoms)
+    assert ctx.particles == ("on",)
+    names = indicators(ctx, lf("(state Cup_1 IsOn) & !(On Cup_1 Sink_1)"), "search")
+    assert sorted(n for n in names if n.startswith("pt|")) == [
+        "pt|on|+IsOn",
+        "pt|on|+match",
+        "pt|on|-On",
+    ]
+    off = Clause("switch", (Description("tap", "tap"),), (), "", particles=("off",))
+    names = indicators(rank_context(off, None, env.atoms), lf("!(state Cup_1 TapIsOn)"), "x")
+    assert sorted(n for n in names if n.startswith("pt|")) == ["pt|off|-TapIsOn"]
+    # no particle, or the family skipped: none
+    put = Clause("put", (Description("cup", "cup"),), (), "put the cup on the sink")
+    assert rank_context(put, None, env.atoms).particles == ()
+    skipped = indicators(ctx, lf("(state Cup_1 IsOn)"), "search", frozenset({"pt"}))
+    assert not any(n.startswith("pt|") for n in skipped)
+    from envlex.model.train import TrainConfig
+
+    # the main ranker weighs it, the unseen-verb ranker does not (docs/model.md)
+    assert TrainConfig().ranker_particles and not TrainConfig().ranker_unseen_particles
 
 
 def test_relation_indicators_name_each_literal_by_the_objects_a_relation_word_links() -> None:

@@ -481,6 +481,7 @@ def unseen_rankers(
         v: fit_unseen(
             lists, l2, exclude=v, roles=roles, words=words, predicates=predicates,
             classes=classes, target=target, relations=relations,
+            particles=bool(meta.get("unseen_particles", False)),
         ).without_verb(v)
         for v in verbs
     }

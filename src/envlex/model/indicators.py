@@ -34,6 +34,12 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   changes, and how, so that an entry that also moves things the text does not name can lose
   to one that moves what it names (off by default: ``[model] ranker_verb_roles``;
   docs/model.md);
+* ``pt`` a verb particle of the clause (:func:`~envlex.language.verbs.clause_particles`: the
+  parse's, else the word after the verb in its sentence) × a literal's sign and predicate,
+  or a state literal's sign and state name, and ``pt|on|+match`` when the state name holds
+  the particle ("turn *on* the TV": ``+IsOn``; "turn *off* the tap": ``-TapIsOn``; "pick *up*":
+  ``+Grasping``), whatever the verb (by default only the main ranker weighs it: ``[model]
+  ranker_particles`` and ``ranker_unseen_particles``; docs/model.md).
 * ``rw`` per relation word of the clause, a literal with the two objects the word links as
   ``L`` and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
   whatever the verb (off by default: ``[model] ranker_relations`` and
@@ -49,6 +55,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 from envlex.language.lexical import synsets, verb_key
+from envlex.language.verbs import clause_particles
 from envlex.semantics.logical_form import LogicalForm, is_var, substitute
 from envlex.world.environment import ROBOT, Atom, Literal, category_of, part_of
 from envlex.world.instruction import Clause
@@ -56,6 +63,7 @@ from envlex.world.instruction import Clause
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
     "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw", "vr",
+    "pt",
 )  # fmt: skip
 
 
@@ -81,6 +89,8 @@ class RankContext:
     classes: tuple[str, ...] = ()
     #: the clause's relation words with the descriptions they link: (word, left, right)
     relations: tuple[tuple[str, int, int], ...] = ()
+    #: the clause's verb particles (:func:`~envlex.language.verbs.clause_particles`)
+    particles: tuple[str, ...] = ()
 
 
 #: Words that say nothing about what changes (left out of :func:`clause_words`).
@@ -139,6 +149,7 @@ def rank_context(
         derived,
         verb_classes(verb_key(clause.verb)),
         tuple((r.word.lower(), r.left, r.right) for r in clause.relations),
+        clause_particles(clause),
     )
 
 
@@ -197,7 +208,7 @@ def _derived_role(obj: str, ctx: RankContext) -> str:
 
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
 #: when scoring with a ranker that has none of their names.
-OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw", "vr"})
+OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw", "vr", "pt"})
 
 
 def indicators(
@@ -238,6 +249,24 @@ def indicators(
         out.extend(_word_indicators(ctx, post, skip))
     if "rw" not in skip:
         out.extend(_relation_indicators(ctx, post))
+    if "pt" not in skip:
+        out.extend(_particle_indicators(ctx.particles, post))
+    return out
+
+
+def _particle_indicators(particles: Iterable[str], post: Iterable[Literal]) -> list[str]:
+    """``pt``: each particle × each literal's sign and predicate (a state literal: its sign
+    and state name, and ``match`` when the name holds the particle)."""
+    out: list[str] = []
+    for p in particles:
+        for lit in post:
+            sign = "+" if lit.positive else "-"
+            if lit.atom.pred != "state":
+                out.append(f"pt|{p}|{sign}{lit.atom.pred}")
+                continue
+            out.append(f"pt|{p}|{sign}{lit.atom.args[1]}")
+            if p in state_words(lit.atom.args[1]):
+                out.append(f"pt|{p}|{sign}match")
     return out
 
 

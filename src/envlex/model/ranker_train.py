@@ -219,13 +219,15 @@ def fit_unseen(
     classes: bool = False,
     target: str = "closest",
     relations: bool = False,
+    particles: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
     the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``;
-    ``relations``: with the relation-word family ``rw``."""
-    drop = _dropped(roles, words, predicates, classes, relations)
+    ``relations``: with the relation-word family ``rw``; ``particles``: with the particle
+    family ``pt``."""
+    drop = _dropped(roles, words, predicates, classes, relations, particles=particles)
     ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop, target=target)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
@@ -237,15 +239,17 @@ def _dropped(
     classes: bool = False,
     relations: bool = False,
     verb_roles: bool = False,
+    particles: bool = False,
 ) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
     state family unless ``words``, the word × predicate family unless ``predicates``, the
     verb-class family unless ``classes`` (only ever the unseen-verb ranker's), the
     relation-word family unless ``relations``, the verb × role family unless ``verb_roles``
-    (only ever the main ranker's: a new verb has no indicator of its own)."""
+    (only ever the main ranker's: a new verb has no indicator of its own), the particle
+    family unless ``particles``."""
     switches = (
         ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations),
-        ("vr", verb_roles),
+        ("vr", verb_roles), ("pt", particles),
     )  # fmt: skip
     return tuple(f for f, keep in switches if not keep)
 
@@ -291,6 +295,8 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         unseen_relations=tcfg.ranker_unseen_relations,
         unseen_backoff=tcfg.ranker_unseen_backoff,
         target=tcfg.ranker_target,
+        particles=tcfg.ranker_particles,
+        unseen_particles=tcfg.ranker_unseen_particles,
     )
 
 
@@ -319,6 +325,8 @@ def train_ranker(
     unseen_relations: bool = False,
     unseen_backoff: bool = False,
     target: str = "closest",
+    particles: bool = False,
+    unseen_particles: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -336,7 +344,8 @@ def train_ranker(
     family ``vr``;
     ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
     new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
-    first (:data:`~envlex.model.ranker.TARGETS`).
+    first (:data:`~envlex.model.ranker.TARGETS`); ``particles`` / ``unseen_particles``: the
+    main / unseen-verb ranker weighs the particle family ``pt``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -354,12 +363,13 @@ def train_ranker(
     made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles, unseen_backoff)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles)
+    drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles,
+                    particles=particles)  # fmt: skip
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
-        relations=relations, verb_roles=verb_roles,
+        relations=relations, verb_roles=verb_roles, particles=particles,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))
@@ -367,8 +377,9 @@ def train_ranker(
     if unseen_l2 is not None:
         hidden = groups[n_known:]
         drop = _dropped(
-            unseen_roles, unseen_words, word_predicates, unseen_classes, unseen_relations
-        )
+            unseen_roles, unseen_words, word_predicates, unseen_classes, unseen_relations,
+            particles=unseen_particles,
+        )  # fmt: skip
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop, target=target)
         meta.update(
             unseen_lists=unseen.meta["lists"],
@@ -378,6 +389,7 @@ def train_ranker(
             unseen_classes=unseen_classes,
             unseen_relations=unseen_relations,
             unseen_backoff=unseen_backoff,
+            unseen_particles=unseen_particles,
         )
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out", target))

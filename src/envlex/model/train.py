@@ -80,8 +80,7 @@ class TrainConfig:
     # split; a number: that step (the paper's rate 0.005/N on the sum: step = 0.005).
     step: float | str = "auto"
     folds: int = 2
-    # "closest", "exact", "soft", "outcome" (see build_instances) or "auto": the mode of
-    # GOLD_MODES whose held-out score (as for step = "auto") is highest
+    # "closest", "exact", "soft", "outcome" (build_instances) or "auto": GOLD_MODES' best
     gold: str = "closest"
     # also tune on every clause as if its verb were new (see build_instances' hidden_stats)
     unseen_verbs: bool = False
@@ -91,8 +90,7 @@ class TrainConfig:
     # K > 1: also tune on the fit texts, cross-fitted: each of K folds gets its candidates
     # from the other folds' lexicon and statistics; 0 or 1: the tuning split only
     crossfit: int = 0
-    # the sparse ranker (envlex.model.ranker): trained or not, its lists' folds, its L2 penalty
-    ranker: bool = True
+    ranker: bool = True  # the sparse ranker (model.ranker); its lists' folds, its L2 penalty
     ranker_folds: int = 3
     ranker_l2: float = 3e-3  # chosen on the dev split (docs/model.md, "The sparse ranker")
     # its unseen-verb ranker (lists with each clause's verb hidden) and that one's L2 penalty
@@ -112,6 +110,8 @@ class TrainConfig:
     ranker_verb_roles: bool = False  # vr: verb × role literal, main ranker only (tried)
     ranker_unseen_backoff: bool = False  # unseen-verb lists with verb back-off's entries
     ranker_target: str = "closest"  # what the rankers' fits put first (ranker.TARGETS)
+    ranker_particles: bool = True  # pt: verb particle × literal, main / unseen ranker
+    ranker_unseen_particles: bool = False
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
