@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from envlex.planning.eliminate import ELIMINATE_ACTIONS, eliminate_actions
 from envlex.planning.shaping import DEFAULT_STEPS, configured_steps, shape
@@ -91,3 +93,34 @@ def test_the_step_is_configured_by_name_and_needs_the_goal() -> None:
         shape(env, plan, SIM, [ELIMINATE_ACTIONS])
     out = shape(env, plan, SIM, [ELIMINATE_ACTIONS], goal=[Literal(atom("On", "Glass_1", "Sink"))])
     assert [str(a) for a in out] == ["moveto Sink", "keep Glass_1 On Sink"]
+
+
+ACTIONS = (
+    "moveto Fridge", "press FridgeButton", "moveto Sink", "keep Glass_1 On Sink",
+    "turn SinkKnob", "moveto Glass_1", "grasp Glass_1", "release Glass_1", "moveto Kettle",
+    "grasp Kettle", "keep Kettle On Sink", "moveto Microwave", "open MicrowaveDoor",
+)  # fmt: skip
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.lists(st.sampled_from(ACTIONS), max_size=8), st.data())
+def test_what_is_left_is_part_of_the_plan_and_reaches_its_goal(
+    texts: list[str], data: st.DataObject
+) -> None:
+    """Any plan in the demo home, with a goal of some of the atoms it changes: the plan that
+    is left keeps the actions' order, adds nothing, and reaches the goal (or is the plan
+    itself when the plan does not)."""
+    env = _holding_the_glass()
+    plan = _acts(*texts)
+    run = SIM.run(env, plan)
+    changed = sorted(run.env.atoms ^ env.atoms, key=str)
+    picked = data.draw(st.lists(st.sampled_from(changed), max_size=3)) if changed else []
+    goal = [Literal(a, a in run.env.atoms) for a in picked]
+    out = eliminate_actions(env, plan, SIM, goal)
+    it = iter(plan)
+    assert all(a in it for a in out)  # a subsequence: the order kept, nothing added
+    if run.inapplicable or not run.env.holds(goal):
+        assert out == plan
+    else:
+        after = SIM.run(env, out)
+        assert not after.inapplicable and after.env.holds(goal)

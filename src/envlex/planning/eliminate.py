@@ -8,8 +8,9 @@ and turned the tap, which fills it anyway. Each detour is an action a demonstrat
 
 Greedy action elimination (Nakhost and Müller, ICAPS 2010) removes them: drop one action and
 every later action that no longer applies; keep the shorter plan when it still reaches the
-goal; go on from the same position, until no action can go. It checks plans in the simulator,
-so the domain's conditional effects (a tap that fills what stands on its sink) are what decide.
+goal, and try the action now at that position; else go on to the next, in one pass from first
+to last. It checks plans in the simulator, so the domain's conditional effects (a tap that
+fills what stands on its sink) are what decide.
 """
 
 from __future__ import annotations
