@@ -39,7 +39,8 @@ class EnvlexParts:
     compounds: bool = True
     # candidates that end holding a graspable object the text does not name last
     hold_described: bool = True
-    # a new verb that names an object ("bin the chips"): forms putting the object there first
+    # a verb that names a place ("bin the chips", "microwave it"): the search looks there,
+    # and forms putting the object there come first
     verb_objects: bool = True
     # an anaphor reads what the previous clause named as newer than what its plan touched
     # (the ``[model] mention_recency`` reading, for the envlex rows)

@@ -33,34 +33,29 @@ def eliminate_actions(
     itself when no action can go, or when the plan does not reach ``goal`` to begin with."""
     acts = tuple(actions)
     goal = frozenset(goal)
-    if not acts or not _reaches(env, acts, sim, goal):
+    run = sim.run(env, acts)
+    if not acts or run.inapplicable or not run.env.holds(goal):
         return acts
-    i = 0
+    i, before = 0, env  # ``before``: the environment before ``acts[i]`` (all of them apply)
     while i < len(acts):
-        shorter = _without(env, acts, i, sim)
-        if _reaches(env, shorter, sim, goal):
-            acts = shorter  # the action at ``i`` is a new one now: try it too
+        rest, end = _applicable(before, acts[i + 1 :], sim)
+        if end.holds(goal):
+            acts = (*acts[:i], *rest)  # the action at ``i`` is a new one now: try it too
         else:
+            before = sim.step(before, acts[i]).env
             i += 1
     return acts
 
 
-def _without(
-    env: Environment, acts: tuple[Action, ...], i: int, sim: Simulator
-) -> tuple[Action, ...]:
-    """``acts`` without ``acts[i]`` and without the later actions that then do not apply."""
-    cur = sim.run(env, acts[:i]).env
-    kept = list(acts[:i])
-    for act in acts[i + 1 :]:
-        step = sim.step(cur, act)
+def _applicable(
+    env: Environment, acts: Sequence[Action], sim: Simulator
+) -> tuple[list[Action], Environment]:
+    """Those of ``acts`` that apply when run from ``env`` in turn, skipping the others, and
+    the environment they end in."""
+    kept = []
+    for act in acts:
+        step = sim.step(env, act)
         if step.applicable:
             kept.append(act)
-            cur = step.env
-    return tuple(kept)
-
-
-def _reaches(
-    env: Environment, acts: tuple[Action, ...], sim: Simulator, goal: frozenset[Literal]
-) -> bool:
-    run = sim.run(env, acts)
-    return not run.inapplicable and run.env.holds(goal)
+            env = step.env
+    return kept, env

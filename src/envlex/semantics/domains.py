@@ -154,7 +154,7 @@ def _body_domains(
         table: Domains = {}
         for v, lits in by_var.items():
             # what fits depends only on the variable's roles: shared by the bodies of the home
-            roles = (frozenset(_role(v, lit) for lit in lits), id(states))
+            roles = frozenset(_role(v, lit) for lit in lits)
             fitted = fits.get(roles)
             if fitted is None or fitted[0] is not states:
                 fit = [o for o in objs if _fits_unary(v, o, lits, env, states)]
@@ -180,8 +180,9 @@ def _domain_memo(env: Environment) -> dict[tuple[object, ...], tuple[Any, Domain
 
 
 @lru_cache(maxsize=64)
-def _fit_memo(env: Environment) -> dict[tuple[object, ...], tuple[Any, list[str]]]:
-    # the objects that fit a variable's roles (_role), per environment, as _domain_memo
+def _fit_memo(env: Environment) -> dict[frozenset[tuple[str, str | int]], tuple[Any, list[str]]]:
+    # the objects that fit a variable's roles (_role), per environment, with the states table
+    # they were judged under (another table judges them again), as _domain_memo
     return {}
 
 

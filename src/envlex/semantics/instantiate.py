@@ -51,6 +51,7 @@ from envlex.semantics.plausibility import (
 )
 from envlex.world.environment import Environment, Literal
 from envlex.world.instruction import Clause
+from envlex.world.last import LastByIdentity
 
 #: Module-level counters: ``calls``, ``approximated``, ``explored``, ``empty`` (no valid mapping).
 STATS: Counter[str] = Counter()
@@ -220,20 +221,13 @@ class _LiteralPlan:
 
 
 _LiteralKey = tuple[str, tuple[str, ...], bool]
-_Last = tuple[Environment, StateTable | None, dict[_LiteralKey, _Judged]]
-_LAST_JUDGED: list[_Last | None] = [None]
+_LAST_JUDGED: LastByIdentity[dict[_LiteralKey, _Judged]] = LastByIdentity()
 
 
 def _judgements(env: Environment, states: StateTable | None) -> dict[_LiteralKey, _Judged]:
     # The entries of a verb (and the widened cuts of one) ground many of the same literals
     # in the same environment: judged once for all of them, for the last env and states.
-    # One read of the slot and one write, so that threads (envlex serve) never mix homes.
-    last = _LAST_JUDGED[0]
-    if last is not None and last[0] is env and last[1] is states:
-        return last[2]
-    memo: dict[_LiteralKey, _Judged] = {}
-    _LAST_JUDGED[0] = (env, states, memo)
-    return memo
+    return _LAST_JUDGED.get((env, states), dict)
 
 
 def _no_key(objs: Sequence[str]) -> Hashable:
@@ -281,16 +275,15 @@ def _valid_mappings(
     if any(not d for d in doms):
         return out  # no mapping at all
     plans = _literal_plans(entry)
-    # per variable d, the literals judged once it has its object (body index, key, plan);
-    # those without variables are judged here, once
-    checks: list[list[tuple[int, Callable[[Sequence[str]], Hashable], _LiteralPlan]]]
-    checks = [[] for _ in range(n)]
+    # per variable d, the literals judged once it has its object (body index, plan); those
+    # without variables are judged here, once
+    checks: list[list[tuple[int, _LiteralPlan]]] = [[] for _ in range(n)]
     chosen: list[Literal | None] = [None] * len(plans)
     objs: list[str] = [""] * n
     noop = True
     for i, plan in enumerate(plans):
         if plan.used:
-            checks[max(plan.used)].append((i, plan.key, plan))
+            checks[max(plan.used)].append((i, plan))
             continue
         glit, ok, holds = plan.judge(objs, env, states)
         if not ok:
@@ -319,9 +312,9 @@ def _valid_mappings(
                 continue
             objs[d] = o
             here = noop
-            for i, key, plan in mine:
+            for i, plan in mine:
                 # the memo is read here, not in judge: most literals are judged already
-                found = plan.judged.get(key(objs)) or plan.judge(objs, env, states)
+                found = plan.judged.get(plan.key(objs)) or plan.judge(objs, env, states)
                 if not found[1]:  # implausible: so is every mapping extending this assignment
                     break
                 chosen[i] = found[0]

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from envlex.world.environment import Environment, ObjectInfo
+from envlex.world.last import LastByIdentity
 from envlex.world.naming import wiring
 
 
@@ -35,17 +36,11 @@ def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
     passes through shares)."""
     objects = env.objects
     # The lru_cache hashes the whole tuple of objects on every call, and plausibility asks
-    # thousands of times per clause for the same tuple: the last one is kept by identity
-    # (one read of the slot and one write, so that threads never mix homes).
-    last = _LAST[0]
-    if last is not None and last[0] is objects:
-        return last[1]
-    found = _switches(objects)
-    _LAST[0] = (objects, found)
-    return found
+    # thousands of times per clause for the same tuple: the last one is kept by identity.
+    return _LAST.get((objects,), lambda: _switches(objects))
 
 
-_LAST: list[tuple[tuple[ObjectInfo, ...], Mapping[str, tuple[Switch, ...]]] | None] = [None]
+_LAST: LastByIdentity[Mapping[str, tuple[Switch, ...]]] = LastByIdentity()
 
 
 @lru_cache(maxsize=256)
