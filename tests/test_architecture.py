@@ -1,7 +1,7 @@
 """The layout: imports flow one way, no cycles, no oversized files, fakes fit the seams.
 
-Layers, lowest first: base (config, errors, files, protocols) → world → planning → language
-→ semantics → model → evaluation → pipeline → presentation (report, server) → front ends
+Layers, lowest first: base (config, errors, files, protocols, versions) → world → planning
+→ language → semantics → model → evaluation → pipeline → presentation (report, server) → front ends
 (cli, bench). A module may import
 its own layer and the ones below; a front end only its own package and the layers below.
 Imports made for the type checker only (``if TYPE_CHECKING:``) do not count: they are not
@@ -26,6 +26,7 @@ LAYERS: dict[str, int] = {
     "config": 0,
     "errors": 0,
     "files": 0,
+    "versions": 0,
     "workers": 0,
     "protocols": 0,
     "world": 1,

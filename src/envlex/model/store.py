@@ -62,12 +62,9 @@ class StoredModel:
 
 
 def _envlex_version() -> str:
-    try:
-        from importlib.metadata import version
+    from envlex.versions import installed_version
 
-        return version("envlex")
-    except Exception:  # noqa: BLE001 -- only informative
-        return "unknown"
+    return installed_version("envlex") or "unknown"
 
 
 def model_document(

@@ -114,10 +114,11 @@ def load_domain(path: Path, cache_dir: str | Path | None = None) -> CompiledDoma
     and checks out, else parsed, compiled and stored (a read-only cache only costs the parse)."""
     if cache_dir is None:
         return compile_domain(pddl.parse_domain(str(path)))
-    from importlib.metadata import version
+    from envlex.versions import installed_version
 
     text = path.read_text(encoding="utf-8")
-    key = hashlib.sha256(f"{FORMAT}\0{version('pddl')}\0{text}".encode()).hexdigest()[:20]
+    key = f"{FORMAT}\0{installed_version('pddl')}\0{text}"
+    key = hashlib.sha256(key.encode()).hexdigest()[:20]
     cached = Path(cache_dir, f"{path.stem}-{key}.json")
     try:
         return CompiledDomain.from_json(json.loads(cached.read_text(encoding="utf-8")))

@@ -47,6 +47,7 @@ from envlex.planning.planners.base import (
     run_process,
     tail,
 )
+from envlex.versions import installed_version
 
 #: Our name -> (unified-planning engine name, Python module, PyPI package).
 UP_ENGINES: dict[str, tuple[str, str, str]] = {
@@ -122,20 +123,11 @@ def _command_template(engine: Any) -> tuple[str, ...] | None:
     return template
 
 
-def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(dist)
-    except PackageNotFoundError:
-        return "?"
-
-
 def _memo_path(memo_dir: Path, name: str, identity: str, package: str) -> Path:
     """Where the command of this planner, interpreter and installed versions is remembered."""
     # The environment (sys.prefix), not the interpreter's path: `python`, `python3` and the
     # `envlex` script of one virtualenv share the memo.
-    key = json.dumps([identity, sys.prefix, _version("unified-planning"), _version(package)])
+    key = json.dumps([identity, sys.prefix, _installed('unified-planning'), _installed(package)])
     digest = hashlib.sha256(key.encode("utf-8")).hexdigest()[:16]
     return memo_dir / f"{name}-{digest}.json"
 
@@ -205,8 +197,8 @@ class UPPlanner:
             (
                 name,
                 json.dumps(self.params, sort_keys=True),
-                f"unified-planning={_version('unified-planning')}",
-                f"{package}={_version(package)}",
+                f"unified-planning={_installed('unified-planning')}",
+                f"{package}={_installed(package)}",
             )
         )
         self._engine_obj: Any = None
@@ -324,3 +316,7 @@ class UPPlanner:
             logs = " ".join(m.message for m in result.log_messages or ())
             return status, (), f"{result.status.name}: {tail(logs)}"
         return status, (), ""
+
+
+def _installed(dist: str) -> str:
+    return installed_version(dist) or "?"

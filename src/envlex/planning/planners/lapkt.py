@@ -53,9 +53,9 @@ class LapktPlanner:
         self.search_type = search_type
         self.timeout = float(timeout)
         self.driver = lapkt_driver()
-        from importlib.metadata import version
+        from envlex.versions import installed_version
 
-        self.identity = f"{name}:BFWS:{search_type}:lapkt={version('lapkt')}"
+        self.identity = f"{name}:BFWS:{search_type}:lapkt={installed_version('lapkt') or '?'}"
 
     def __repr__(self) -> str:
         return f"LapktPlanner({self.name!r}, {self.search_type!r}, timeout={self.timeout})"

@@ -36,6 +36,7 @@ from envlex.planning.planners.ground import (
     GroundTask,
     ground_text,
 )
+from envlex.versions import installed_version
 
 #: Fast Downward's ``lama-first`` search (its driver's alias, without the translator).
 LAMA_FIRST = (
@@ -126,15 +127,6 @@ def sas_text(task: GroundTask) -> str:
     return "\n".join(out) + "\n"
 
 
-def _version(dist: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(dist)
-    except PackageNotFoundError:
-        return "?"
-
-
 class GroundedPlanner:
     """envlex's grounding (:mod:`.ground`) + the search program of Fast Downward or SymK.
 
@@ -157,7 +149,7 @@ class GroundedPlanner:
         self.binary = search_binary(engine)
         self.identity = json.dumps(
             [name, "grounded", GROUNDER_VERSION, search, f"{ENGINES[engine].package}="
-             f"{_version(ENGINES[engine].package)}"]
+             f"{installed_version(ENGINES[engine].package) or '?'}"]
         )
 
     def __repr__(self) -> str:
