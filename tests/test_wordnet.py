@@ -15,7 +15,7 @@ from typing import Any
 import pytest
 
 from envlex.language.lexical import import_nltk, wordnet
-from envlex.language.wordnet import find_line
+from envlex.language.wordnet import WordNet, find_line
 
 RELATIONS = (
     "hypernyms",
@@ -93,13 +93,31 @@ def test_every_sampled_synset_is_nltks(nltk_wordnet: Any) -> None:
     assert ours.get_version() == nltk_wordnet.get_version() == "3.0"
 
 
-def test_synsets_are_equal_by_name_and_kept() -> None:
+def test_synsets_are_equal_by_place_kept_and_ordered_by_name() -> None:
     wn = wordnet()
     a = wn.synsets("couch")[0]
     assert a is wn.synsets("sofa")[0] and a == wn.synset_from_pos_and_offset("n", a.offset())
     assert len({a, wn.synsets("sofa")[0]}) == 1 and sorted(wn.synsets("couch"))[0] < a
+    other = WordNet(wn.root)  # another reader of the same files: the same synsets
+    b = other.synset_from_pos_and_offset("n", a.offset())
+    assert a == b and hash(a) == hash(b) and b.name() == a.name() == "sofa.n.01"
+    assert a != other.synsets("couch", "v")[0]
+    # a satellite is the adjectives' line, whichever part of speech asks for it
+    sat = next(s for s in wn.synsets("big", "a") if s.pos() == "s")
+    assert sat == other.synset_from_pos_and_offset("a", sat.offset())
     with pytest.raises(ValueError):
         wn.synset_from_pos_and_offset("n", a.offset() + 1)  # not a line start
+
+
+def test_a_hypernym_walk_names_no_synset() -> None:
+    # a name costs a search of the lemma index: only the synsets asked for one have it
+    wn = WordNet(wordnet().root)
+    walked, frontier = [], wn.synsets("loveseat", "n")
+    while frontier:
+        walked += frontier
+        frontier = [h for s in frontier for h in s.hypernyms()]
+    assert len(walked) > 5 and not any(s._name for s in walked)
+    assert walked[-1].name() == "entity.n.01" and walked[0].name() == "love_seat.n.01"
 
 
 def test_reading_wordnet_does_not_import_nltk() -> None:

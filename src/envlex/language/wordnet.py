@@ -7,7 +7,9 @@ a quarter of an ``envlex run``). This reader gives the same answers from the sam
 (tests/test_wordnet.py compares the two over samples of every index), without nltk:
 
 * the index and data files are memory-mapped; a lemma is found by binary search over its
-  sorted index file, a synset is parsed from the line at its offset, both only when asked;
+  sorted index file (only the part of speech's file when one is given), a synset is read
+  from the line at its offset, both only when asked, and a synset's name (a search of the
+  index) and its pointers of each kind only when they are asked for;
 * names (``couch.n.01``), morphy (WordNet's exception lists, then one suffix rule), the order
   of senses, depths and the simulated root of :mod:`envlex.language.lexical` are nltk's;
 * a synset's related synsets come in the order of the data file (nltk's come from a set).
@@ -85,14 +87,14 @@ class WordNet:
             self.synset_from_pos_and_offset(p, offset)
             for p in (pos or POS_LIST)
             for form in self._morphy(lemma, p)
-            for offset in index[form].get(p, [])
+            for offset in index.offsets(form, p)
         ]
 
     def has_senses(self, lemma: str, pos: str) -> bool:
         """Whether :meth:`synsets` would find a sense of ``lemma`` for ``pos``, from the
         index alone (no synset is read)."""
         index = self._lemma_pos_offset_map
-        return any(index[form].get(pos) for form in self._morphy(lemma.lower(), pos))
+        return any(index.offsets(form, pos) for form in self._morphy(lemma.lower(), pos))
 
     def morphy(self, form: str, pos: str | None = None) -> str | None:
         """The first base form of ``form`` WordNet knows, for ``pos`` or the first part of
@@ -135,8 +137,11 @@ class WordNet:
         else:
             forms = [form[: -len(old)] + new for old, new in _RULES[pos] if form.endswith(old)]
         index, seen, out = self._lemma_pos_offset_map, set(), []
+        # a lemma is in the index of a pos when it has a line there, which lists a synset
+        # (the adjectives' line also stands for the satellites)
+        line_pos = "a" if pos == "s" else pos
         for f in [form, *forms]:
-            if f not in seen and pos in index[f]:
+            if f not in seen and index.offsets(f, line_pos):
                 seen.add(f)
                 out.append(f)
         return out
@@ -160,7 +165,10 @@ class WordNet:
 
 class Synset:
     """One sense: its lemmas, lexicographer file and pointers to other synsets, parsed from
-    its line of a data file. Equal, hashed and ordered by name, as nltk's."""
+    its line of a data file. Ordered by name, as nltk's; equal and hashed by its place in
+    the data files, which is one-to-one with the name, so that the name (a search of the
+    lemma index) is made only when asked for: most synsets read are hypernyms, kept in
+    tables and never named."""
 
     def __init__(self, wn: WordNet, line: str) -> None:
         fields = line.partition("|")[0].split()
@@ -170,29 +178,26 @@ class Synset:
         self._pos = fields[2]
         n_words = int(fields[3], 16)
         self._lemmas = [Lemma(self, _unmarked(fields[4 + 2 * i])) for i in range(n_words)]
-        self._pointers: dict[str, list[tuple[str, int]]] = {}
-        self._lemma_pointers: dict[tuple[str, str], list[tuple[str, int, int]]] = {}
+        # The pointers are parsed when asked for, one symbol at a time: the synsets a
+        # hypernym walk reads (artifact, object, ...) point to hundreds of hyponyms, and only
+        # their hypernyms are asked for.
         at = 4 + 2 * n_words
-        for k in range(int(fields[at])):
-            symbol, offset, pos, ends = fields[at + 1 + 4 * k : at + 5 + 4 * k]
-            if ends == "0000":
-                targets = self._pointers.setdefault(symbol, [])
-                if (pos, int(offset)) not in targets:  # nltk keeps a set
-                    targets.append((pos, int(offset)))
-            else:
-                source = self._lemmas[int(ends[:2], 16) - 1].name()
-                key = (source, symbol)
-                self._lemma_pointers.setdefault(key, []).append(
-                    (pos, int(offset), int(ends[2:], 16) - 1)
-                )
-        first = self._lemmas[0].name().lower()
-        sense = wn._lemma_pos_offset_map[first][self._pos].index(self._offset) + 1
-        self._name = f"{first}.{self._pos}.{sense:02d}"
+        self._pointer_fields = fields[at + 1 : at + 1 + 4 * int(fields[at])]
+        self._pointers: dict[str, list[tuple[str, int]]] = {}
+        self._lemma_pointers: dict[tuple[str, str], list[tuple[str, int, int]]] | None = None
+        # satellites ("s") are adjectives' lines: one key for the synset of either pos
+        self._key = ("a" if self._pos == "s" else self._pos, self._offset)
+        self._hash = hash(self._key)  # synsets are the keys of the hypernym tables
+        self._name = ""
         self._min_depth: int | None = None
         self._max_depth: int | None = None
 
     def name(self) -> str:
         """``lemma.pos.NN``: the first lemma and its sense number."""
+        if not self._name:
+            first = self._lemmas[0].name().lower()
+            offsets = self._wn._lemma_pos_offset_map.offsets(first, self._pos)
+            self._name = f"{first}.{self._pos}.{offsets.index(self._offset) + 1:02d}"
         return self._name
 
     def pos(self) -> str:
@@ -214,7 +219,34 @@ class Synset:
     def related(self, symbol: str) -> list[Synset]:
         """The synsets this one points to with the pointer ``symbol`` (``@`` hypernym, ...)."""
         get = self._wn.synset_from_pos_and_offset
-        return [get(pos, offset) for pos, offset in self._pointers.get(symbol, ())]
+        return [get(pos, offset) for pos, offset in self._synset_pointers(symbol)]
+
+    def _synset_pointers(self, symbol: str) -> list[tuple[str, int]]:
+        found = self._pointers.get(symbol)
+        if found is None:
+            f = self._pointer_fields  # symbol, offset, pos, source/target per pointer
+            targets: dict[tuple[str, int], None] = {}  # each once, in file order (nltk: a set)
+            for k in range(0, len(f), 4):
+                if f[k] == symbol and f[k + 3] == "0000":
+                    targets[(f[k + 2], int(f[k + 1]))] = None
+            found = self._pointers[symbol] = list(targets)
+        return found
+
+    def _lemma_pointer_table(self) -> dict[tuple[str, str], list[tuple[str, int, int]]]:
+        # (source lemma, symbol) -> (pos, offset, target lemma index), for the pointers
+        # between lemmas (derivations, ...)
+        if self._lemma_pointers is None:
+            table: dict[tuple[str, str], list[tuple[str, int, int]]] = {}
+            f = self._pointer_fields
+            for k in range(0, len(f), 4):
+                symbol, offset, pos, ends = f[k : k + 4]
+                if ends != "0000":
+                    source = self._lemmas[int(ends[:2], 16) - 1].name()
+                    table.setdefault((source, symbol), []).append(
+                        (pos, int(offset), int(ends[2:], 16) - 1)
+                    )
+            self._lemma_pointers = table
+        return self._lemma_pointers
 
     def hypernyms(self) -> list[Synset]:
         return self.related("@")
@@ -255,16 +287,16 @@ class Synset:
         return self._max_depth
 
     def __hash__(self) -> int:
-        return hash(self._name)
+        return self._hash
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Synset) and self._name == other._name
+        return isinstance(other, Synset) and self._key == other._key
 
     def __lt__(self, other: Synset) -> bool:
-        return self._name < other._name
+        return self.name() < other.name()
 
     def __repr__(self) -> str:
-        return f"Synset('{self._name}')"
+        return f"Synset('{self.name()}')"
 
 
 class Lemma:
@@ -283,7 +315,7 @@ class Lemma:
     def related(self, symbol: str) -> list[Lemma]:
         """The lemmas this one points to with the pointer ``symbol`` (``+`` derivation)."""
         get = self._synset._wn.synset_from_pos_and_offset
-        pointers = self._synset._lemma_pointers.get((self._name, symbol), ())
+        pointers = self._synset._lemma_pointer_table().get((self._name, symbol), ())
         return [get(pos, offset)._lemmas[i] for pos, offset, i in pointers]
 
     def derivationally_related_forms(self) -> list[Lemma]:
@@ -319,6 +351,7 @@ class LazyLemmaIndex(Mapping[str, dict[str, list[int]]]):
         self._data = {pos: _mapped(path) for pos, path in files.items()}
         self._is_satellite = is_satellite
         self._cache: dict[str, dict[str, list[int]]] = {}
+        self._by_pos: dict[tuple[str, str], list[int]] = {}
 
     def __getitem__(self, lemma: str) -> dict[str, list[int]]:
         # Like nltk's defaultdict: an unknown lemma has no senses (not a KeyError).
@@ -329,6 +362,22 @@ class LazyLemmaIndex(Mapping[str, dict[str, list[int]]]):
 
     def __contains__(self, lemma: object) -> bool:
         return isinstance(lemma, str) and bool(self[lemma])
+
+    def offsets(self, lemma: str, pos: str) -> list[int]:
+        """``self[lemma].get(pos, [])``, searching only the index file of ``pos`` when the
+        lemma has not been looked up whole (a synset's name asks this of its first lemma)."""
+        found = self._cache.get(lemma)
+        if found is not None:
+            return found.get(pos, [])
+        key = (lemma, pos)
+        offsets = self._by_pos.get(key)
+        if offsets is None:
+            line = find_line(self._data["a" if pos == "s" else pos], lemma.encode("utf-8"))
+            offsets = [] if line is None else _index_offsets(line)
+            if pos == "s":
+                offsets = [o for o in offsets if self._is_satellite(o)]
+            self._by_pos[key] = offsets
+        return offsets
 
     def __iter__(self) -> Iterator[str]:
         seen: set[str] = set()
