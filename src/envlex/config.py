@@ -49,6 +49,7 @@ def load_config(
 #: Cache directories (``[cache]`` keys) and their defaults, relative to the working directory.
 CACHE_DEFAULTS: Mapping[str, str] = {
     "models": ".cache/model",
+    "model_files": ".cache/model-files",
     "demo_models": ".cache/model-demo",
     "domain": ".cache/domain",
     "results": ".cache/results",

@@ -22,12 +22,13 @@ from envlex.errors import InputError
 def bench_run(ctx: BenchContext) -> None:
     """``envlex run`` end to end on ``--sample`` (default 5) test examples with a trained model.
 
-    Each example runs twice on a fresh plan cache: cold (every planner call runs), then warm
-    (plans from the disk cache). The cache starts with the planner's command line already
-    resolved (``engines/``, written by any earlier run), as on a machine where envlex has
-    run once; that first run, which imports unified-planning to resolve it, is reported on
-    its own. The model is the corpus model of the training cache, written once to a file.
-    Also reports each phase of the runs (start-up, i.e. the interpreter and the imports;
+    Each example runs twice on fresh caches: cold (every planner call runs, the model is read
+    from its JSON), then warm (plans, and the loaded model of ``[cache] model_files``, from
+    the disk caches). The plan cache starts with the planner's command line already resolved
+    (``engines/``, written by any earlier run), as on a machine where envlex has run once;
+    that first run, which imports unified-planning to resolve it, is reported on its own.
+    The model is the corpus model of the training cache, written once to a file. Also
+    reports each phase of the runs (start-up, i.e. the interpreter and the imports;
     loading the environment and the model; parsing; choosing the postconditions; planning)
     and ``python -X importtime``'s top entries for one warm run.
     """
@@ -56,7 +57,10 @@ def bench_run(ctx: BenchContext) -> None:
 
         def run(ex_id: int, cache: Path, kind: str) -> None:
             cfg = Path(tmp, f"cfg-{kind}-{ex_id}.toml")
-            cfg.write_text(f'[planner]\ncache_dir = "{cache}"\n')
+            # the plans and the model file's loaded form ([cache] model_files) start cold
+            cfg.write_text(
+                f'[planner]\ncache_dir = "{cache}"\n[cache]\nmodel_files = "{cache}/model-files"\n'
+            )
             argv = [sys.executable, "-m", "envlex", "--config", str(cfg), "run"]
             argv += ["--example", str(ex_id), "--model", str(model), "--json"]
             argv += ["--parser", ctx.option("parser")]

@@ -108,7 +108,9 @@ def bench_scale(ctx: BenchContext) -> None:
             write_environment_file(env, path)
             plans = Path(tmp, f"plans-{len(summary)}")
             cfg = Path(tmp, f"cfg-{len(summary)}.toml")
-            cfg.write_text(f'[planner]\ncache_dir = "{plans}"\n')
+            cfg.write_text(
+                f'[planner]\ncache_dir = "{plans}"\n[cache]\nmodel_files = "{plans}/model-files"\n'
+            )
             runs = {
                 kind: [_run(path, text, model, cfg) for text in TEXTS]
                 for kind in ("cold", "warm")

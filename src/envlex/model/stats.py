@@ -349,6 +349,11 @@ class FeatureStats:
         st.posts = [(v, parse_postcondition(p)) for v, p in posts]
         return st
 
+    def prepare(self) -> None:
+        """Build now what the first overlap estimate builds (the index of the training
+        postconditions), e.g. before the statistics are pickled."""
+        self._indices()
+
     def remember(self, key: Hashable, compute: Callable[[], T]) -> T:
         """``compute()``, once per ``key``: for values that depend only on these statistics
         and the key (the counts do not change once built)."""

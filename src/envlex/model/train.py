@@ -374,7 +374,7 @@ def choose_step(
 INFERENCE_ONLY: frozenset[str] = frozenset({"beam", "max_planner_calls", "mention_recency"})
 
 
-def _code_digest() -> str:
+def code_digest() -> str:
     """A hash of the code and domain a trained model depends on, so edits invalidate the cache."""
     from envlex.config import DOMAIN_FILE
 
@@ -421,7 +421,7 @@ def model_key(
             "seed": seed,
             "grounder": grounder_name,
             "split": split,
-            "code": _code_digest(),
+            "code": code_digest(),
         },
         sort_keys=True,
         default=str,

@@ -22,7 +22,13 @@ from envlex.model.envlex_parts import ABLATIONS, EnvlexParts
 from envlex.model.envlex_system import make_envlex_system
 from envlex.model.store import StoredModel, read_document
 from envlex.model.systems import ModelSystem, make_model_system
-from envlex.pipeline.models import Note, Obtained, obtain_model, origin_lookup_for
+from envlex.pipeline.models import (
+    Note,
+    Obtained,
+    has_loaded_form,
+    obtain_model,
+    origin_lookup_for,
+)
 from envlex.pipeline.pddl_files import write_pddl
 from envlex.pipeline.report import ClauseReport, Lookup, RunReport, describe_origin
 from envlex.planning.planners import make_planner
@@ -201,8 +207,11 @@ class Pipeline:
         that gets one line per planner call.
         """
         cfg = dict(load_config() if config is None else config)
-        # checked now, and kept: the model is built from it when first needed
-        document = read_document(model) if isinstance(model, str | Path) else None
+        # checked now, and kept: the model is built from it when first needed (a file whose
+        # loaded form is kept was checked when it was kept)
+        document = None
+        if isinstance(model, str | Path) and not has_loaded_form(model, cfg):
+            document = read_document(model)
         plan = planner if planner is not None and not isinstance(planner, str) else None
         if plan is None:
             plan = make_planner(planner if isinstance(planner, str) else None, cfg)

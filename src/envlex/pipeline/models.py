@@ -20,6 +20,7 @@ from envlex.config import cache_dir
 from envlex.errors import InputError
 from envlex.language.grounding import Grounder
 from envlex.model.inference import Components
+from envlex.model.loaded import loaded_path, read_loaded, write_loaded
 from envlex.model.store import StoredModel, load_model, model_from_document
 from envlex.model.train import load_or_train, model_path
 from envlex.protocols import Simulator
@@ -119,6 +120,14 @@ def train_stored(
     return StoredModel(model, grounder, dict(trained_on), ""), cached
 
 
+def has_loaded_form(model_path: str | Path, config: Mapping[str, Any]) -> bool:
+    """Whether ``[cache] model_files`` keeps the loaded form of the model file (which was
+    checked when it was kept there)."""
+    kept = cache_dir(config, "model_files")
+    where = loaded_path(model_path, kept) if kept else None
+    return where is not None and where.is_file()
+
+
 def obtain_model(
     model_path: str | Path | None,
     config: Mapping[str, Any],
@@ -130,14 +139,20 @@ def obtain_model(
     document: Mapping[str, Any] | None = None,
 ) -> Obtained:
     """The model of ``model_path`` (built from ``document`` when that file was read and
-    checked already), else one trained on what is found (cached)."""
+    checked already; its loaded form from ``[cache] model_files`` when kept there), else one
+    trained on what is found (cached)."""
     start = time.perf_counter()
     if model_path:
-        stored = (
-            load_model(model_path)
-            if document is None
-            else model_from_document(document, model_path)
-        )
+        kept = cache_dir(config, "model_files")
+        stored = read_loaded(model_path, kept) if kept and document is None else None
+        if stored is None:
+            stored = (
+                load_model(model_path)
+                if document is None
+                else model_from_document(document, model_path)
+            )
+            if kept:
+                write_loaded(stored, model_path, kept)
         return Obtained(stored, f"model file {model_path}", time.perf_counter() - start)
     corpus, trained_on = training_data(corpus_dir, demo=False, note=note)
     if note:

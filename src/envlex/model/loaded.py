@@ -1,0 +1,80 @@
+"""A model file's loaded form, kept so that the next run with the same file skips the JSON.
+
+``envlex run --model FILE`` built the model from its JSON document on every run: parsing
+the file (about 2 MB for VEIL-500's training texts), then the lexicon's postconditions, the
+demonstrations' actions and, at the first candidate, the overlap index of the training
+postconditions. The loaded model (with that index built) is pickled into a cache directory
+(``[cache] model_files``) under a key made of the file's sha256, the digest of the code it
+was built by and the interpreter's version, and the next run unpickles it. A file is only
+ever pickled after it was read and checked, so a loaded form stands for a checked file; one
+that does not unpickle is read from the JSON again. The directory is the user's own, like
+the plan cache: a pickle is code, so nothing from elsewhere belongs there.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import pickle
+import sys
+from functools import lru_cache
+from pathlib import Path
+
+from envlex.files import write_atomic
+from envlex.model.store import StoredModel
+from envlex.model.train import code_digest
+from envlex.versions import installed_version
+
+
+def loaded_path(model_file: str | Path, directory: str | Path) -> Path | None:
+    """Where the loaded form of ``model_file`` is kept in ``directory`` (None when the file
+    cannot be read: the JSON route then says why)."""
+    try:
+        st = os.stat(model_file)
+    except OSError:
+        return None
+    key = _key(os.path.abspath(model_file), st.st_size, st.st_mtime_ns)
+    return None if key is None else Path(directory, f"model-{key}.pickle")
+
+
+@lru_cache(maxsize=8)
+def _key(path: str, size: int, mtime_ns: int) -> str | None:
+    # size and mtime only key this memo (a rewritten file is hashed again); the content decides
+    try:
+        data = Path(path).read_bytes()
+    except OSError:
+        return None
+    h = hashlib.sha256(data)
+    for part in (code_digest(), sys.version, installed_version("numpy") or ""):
+        h.update(b"\0" + part.encode())
+    return h.hexdigest()[:32]
+
+
+def read_loaded(model_file: str | Path, directory: str | Path) -> StoredModel | None:
+    """The loaded form of ``model_file`` kept in ``directory``, or None when there is none
+    (or it does not unpickle)."""
+    where = loaded_path(model_file, directory)
+    if where is None or not where.is_file():
+        return None
+    try:
+        stored = pickle.loads(where.read_bytes())
+    except Exception:  # noqa: BLE001 -- any failure: the JSON route rebuilds it
+        return None
+    if not isinstance(stored, StoredModel):
+        return None
+    stored.path = str(model_file)
+    return stored
+
+
+def write_loaded(stored: StoredModel, model_file: str | Path, directory: str | Path) -> None:
+    """Keep the loaded form of ``model_file`` (``stored``, just built from it) in
+    ``directory``, with what every run builds next (the overlap index); a directory that
+    cannot be written is left alone."""
+    where = loaded_path(model_file, directory)
+    if where is None:
+        return
+    stored.model.stats.prepare()
+    try:
+        write_atomic(where, pickle.dumps(stored, protocol=pickle.HIGHEST_PROTOCOL))
+    except OSError:
+        pass
