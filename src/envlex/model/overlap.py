@@ -83,11 +83,13 @@ class OverlapIndex:
         last = self._last
         if last is not None and last[0] == keys:
             return last[1]
-        inter = np.zeros(self.n)
-        for k in keys:
-            ix = self._inv.get(k)
-            if ix is not None:
-                inter[ix] += 1.0
+        # each key's postconditions counted in one pass (a key lists a postcondition once)
+        hits = [ix for k in keys if (ix := self._inv.get(k)) is not None]
+        if not hits:
+            inter = np.zeros(self.n)
+        else:
+            flat = hits[0] if len(hits) == 1 else np.concatenate(hits)
+            inter = np.bincount(flat, minlength=self.n).astype(float)
         self._last = (keys, inter)
         return inter
 
