@@ -44,6 +44,9 @@ def test_the_loaded_form_is_kept_and_gives_the_same_run(demo_model_file, tmp_pat
     stored = read_loaded(model, kept)
     assert stored is not None and stored.path == str(model)
     assert stored.model.stats._overlap is not None  # the overlap index came with it
+    ranker = stored.model.ranker
+    if ranker is not None:  # and the sparse ranker's name index
+        assert "index" in vars(ranker) and "verbs" in vars(ranker)
     assert _report(config, model) == first  # from the loaded form
     assert _report(_config(tmp_path, ""), model) == first  # no cache at all
 

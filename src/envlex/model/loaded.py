@@ -68,12 +68,14 @@ def read_loaded(model_file: str | Path, directory: str | Path) -> StoredModel | 
 
 def write_loaded(stored: StoredModel, model_file: str | Path, directory: str | Path) -> None:
     """Keep the loaded form of ``model_file`` (``stored``, just built from it) in
-    ``directory``, with what every run builds next (the overlap index); a directory that
-    cannot be written is left alone."""
+    ``directory``, with what every run builds next (the overlap index, the sparse ranker's
+    name index); a directory that cannot be written is left alone."""
     where = loaded_path(model_file, directory)
     if where is None:
         return
     stored.model.stats.prepare()
+    if stored.model.ranker is not None:
+        stored.model.ranker.prepare()
     try:
         write_atomic(where, pickle.dumps(stored, protocol=pickle.HIGHEST_PROTOCOL))
     except OSError:

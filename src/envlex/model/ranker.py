@@ -79,6 +79,13 @@ class SparseRanker:
     def index(self) -> dict[str, int]:
         return {n: i for i, n in enumerate(self.names)}
 
+    def prepare(self) -> None:
+        """Build now what its first score builds (the index of its names, the families it
+        lacks, the verbs it knows; the unseen-verb ranker's too), e.g. before it is pickled."""
+        for ranker in (self, self.unseen):
+            if ranker is not None:
+                _ = (ranker.index, ranker.skipped, ranker.verbs)
+
     @cached_property
     def skipped(self) -> frozenset[str]:
         """The optional families this ranker has no indicator of (fit without them): not
