@@ -107,3 +107,26 @@ def test_test_ids_errors(tmp_path: Path) -> None:
     with pytest.raises(FormatError) as info:
         read_test_ids(p)
     assert info.value.line == 3
+
+
+def test_text_and_clauses_without_the_environment(corpus) -> None:  # noqa: ANN001
+    """Naming an entry's training clause reads only the example's clauses file."""
+    from envlex.errors import InputError
+    from envlex.pipeline.models import origin_lookup_for
+    from envlex.world.veil import load_corpus
+
+    fresh = load_corpus(corpus.root)
+    for ex_id in corpus.train_ids[:5]:
+        text, clauses = fresh.text_and_clauses(ex_id)
+        assert ex_id not in fresh._cache  # the environment was not read
+        assert (text, clauses) == (corpus[ex_id].text, corpus[ex_id].clauses)
+        ex = fresh[ex_id]  # read whole: then from what was read
+        assert fresh.text_and_clauses(ex_id) == (ex.text, ex.clauses)
+    with pytest.raises(InputError):
+        fresh.text_and_clauses(max(corpus.all_ids) + 1)
+    lookup = origin_lookup_for({"corpus": "veil500"}, str(corpus.root))
+    first = corpus.train_ids[0]
+    sentence = corpus[first].clauses[0].clause.sentence or corpus[first].text
+    named = " ".join(sentence.replace(" ,", ",").split()).strip(" .,")
+    assert lookup("train", str(first), 0) == named
+    assert lookup("train", str(first), 999) is None

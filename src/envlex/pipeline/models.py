@@ -214,9 +214,9 @@ def origin_lookup_for(
         if corpus is None:
             return None
         try:
-            ex = corpus[int(ex_id)]
-            sent = ex.clauses[clause_no].clause.sentence or ex.text
-        except (InputError, IndexError, KeyError):
+            text, clauses = corpus.text_and_clauses(int(ex_id))
+            sent = clauses[clause_no].clause.sentence or text
+        except (InputError, IndexError, KeyError, OSError):
             return None
         return " ".join(sent.replace(" ,", ",").split()).strip(" .,") or None
 

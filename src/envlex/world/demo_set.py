@@ -190,6 +190,11 @@ class DemoCorpus:
     def examples(self, ids: Sequence[int] | None = None) -> list[Example]:
         return list(self.items) if ids is None else [self[i] for i in ids]
 
+    def text_and_clauses(self, example_id: int) -> tuple[str, tuple[CorpusClause, ...]]:
+        """An example's text and clauses (as :meth:`Corpus.text_and_clauses`)."""
+        ex = self[example_id]
+        return ex.text, ex.clauses
+
 
 def demo_corpus(demo_dir: Path = DEMO_DIR, simulator: Simulator | None = None) -> DemoCorpus:
     """The demo training set as a corpus."""

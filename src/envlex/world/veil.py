@@ -378,6 +378,16 @@ class Corpus:
     def examples(self, ids: Iterable[int] | None = None) -> list[Example]:
         return [self[i] for i in (self.all_ids if ids is None else ids)]
 
+    def text_and_clauses(self, example_id: int) -> tuple[str, tuple[CorpusClause, ...]]:
+        """An example's text and clauses, read without its environment and demonstration
+        (naming the training clause a lexicon entry came from needs only them)."""
+        if example_id in self._cache:
+            ex = self._cache[example_id]
+            return ex.text, ex.clauses
+        if example_id not in set(self.all_ids):
+            raise InputError(f"no example {example_id} in {self.root} (ids 0..{max(self.all_ids)})")
+        return read_clauses(self.root / "examples" / f"{example_id}.clauses")
+
     @property
     def by_id(self) -> Mapping[int, Example]:
         return {i: self[i] for i in self.all_ids}
