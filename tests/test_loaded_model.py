@@ -11,6 +11,7 @@ import pytest
 
 import envlex.pipeline.core as core
 from envlex.config import PROJECT_ROOT, load_config
+from envlex.errors import FormatError
 from envlex.model.loaded import loaded_path, read_loaded
 from envlex.pipeline import Pipeline, report_json
 from envlex.world.envfile import read_environment_file
@@ -91,6 +92,6 @@ def test_a_bad_model_file_is_never_kept(tmp_path) -> None:
     model = tmp_path / "model.json"
     model.write_text('{"format": "envlex-model", "version": 999}', encoding="utf-8")
     kept = tmp_path / "loaded"
-    with pytest.raises(Exception, match="version 999"):
+    with pytest.raises(FormatError, match="version 999"):
         Pipeline.from_config(_config(tmp_path, str(kept)), model=model)
     assert not kept.exists()
