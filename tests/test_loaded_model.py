@@ -95,3 +95,18 @@ def test_a_bad_model_file_is_never_kept(tmp_path) -> None:
     with pytest.raises(FormatError, match="version 999"):
         Pipeline.from_config(_config(tmp_path, str(kept)), model=model)
     assert not kept.exists()
+
+
+def test_a_model_that_does_not_pickle_is_run_from_the_json(demo_model_file, tmp_path, monkeypatch):
+    import envlex.model.loaded as loaded
+
+    model = tmp_path / "model.json"
+    shutil.copy(demo_model_file, model)
+    kept = tmp_path / "loaded"
+
+    def refuse(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise TypeError("cannot pickle '_thread.lock' object")
+
+    monkeypatch.setattr(loaded.pickle, "dumps", refuse)
+    first = _report(_config(tmp_path, str(kept)), model)
+    assert read_loaded(model, kept) is None and first["exit_status"] == 0

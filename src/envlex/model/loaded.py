@@ -69,7 +69,8 @@ def read_loaded(model_file: str | Path, directory: str | Path) -> StoredModel | 
 def write_loaded(stored: StoredModel, model_file: str | Path, directory: str | Path) -> None:
     """Keep the loaded form of ``model_file`` (``stored``, just built from it) in
     ``directory``, with what every run builds next (the overlap index, the sparse ranker's
-    name index); a directory that cannot be written is left alone."""
+    name index); a model that does not pickle, or a directory that cannot be written, is
+    left alone."""
     where = loaded_path(model_file, directory)
     if where is None:
         return
@@ -77,6 +78,10 @@ def write_loaded(stored: StoredModel, model_file: str | Path, directory: str | P
     if stored.model.ranker is not None:
         stored.model.ranker.prepare()
     try:
-        write_atomic(where, pickle.dumps(stored, protocol=pickle.HIGHEST_PROTOCOL))
+        data = pickle.dumps(stored, protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError, RecursionError):
+        return  # a part that does not pickle: every run reads the JSON, as before
+    try:
+        write_atomic(where, data)
     except OSError:
         pass
