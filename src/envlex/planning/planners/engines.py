@@ -123,11 +123,15 @@ def _command_template(engine: Any) -> tuple[str, ...] | None:
     return template
 
 
+def _installed(dist: str) -> str:
+    return installed_version(dist) or "?"
+
+
 def _memo_path(memo_dir: Path, name: str, identity: str, package: str) -> Path:
     """Where the command of this planner, interpreter and installed versions is remembered."""
     # The environment (sys.prefix), not the interpreter's path: `python`, `python3` and the
     # `envlex` script of one virtualenv share the memo.
-    key = json.dumps([identity, sys.prefix, _installed('unified-planning'), _installed(package)])
+    key = json.dumps([identity, sys.prefix, _installed("unified-planning"), _installed(package)])
     digest = hashlib.sha256(key.encode("utf-8")).hexdigest()[:16]
     return memo_dir / f"{name}-{digest}.json"
 
@@ -316,7 +320,3 @@ class UPPlanner:
             logs = " ".join(m.message for m in result.log_messages or ())
             return status, (), f"{result.status.name}: {tail(logs)}"
         return status, (), ""
-
-
-def _installed(dist: str) -> str:
-    return installed_version(dist) or "?"
