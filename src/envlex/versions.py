@@ -41,6 +41,12 @@ def installed_version(dist: str) -> str | None:
     return _metadata_version(dist)
 
 
+def version_label(dist: str) -> str:
+    """:func:`installed_version`, ``?`` for a distribution that is not installed: the form
+    planner identities (and so the plan cache) record it in."""
+    return installed_version(dist) or "?"
+
+
 @cache
 def _versions_in(directory: str) -> dict[str, list[str | None]]:
     # normalized name -> the versions of its metadata directories in ``directory``, None for

@@ -27,6 +27,7 @@ import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, TypeVar
 
 from envlex.errors import EnvlexError, InputError
@@ -157,6 +158,15 @@ def timed(func: Callable[[], T]) -> tuple[T, float]:
     start = time.perf_counter()
     out = func()
     return out, time.perf_counter() - start
+
+
+def cache_config(path: Path, cache: Path) -> Path:
+    """Write to ``path`` a configuration whose plan cache and model-file cache (``[cache]
+    model_files``) live under ``cache``, so that a run with it starts cold there."""
+    path.write_text(
+        f'[planner]\ncache_dir = "{cache}"\n[cache]\nmodel_files = "{cache}/model-files"\n'
+    )
+    return path
 
 
 def time_each(func: Callable[[T], Any], items: Iterable[T]) -> list[float]:

@@ -8,7 +8,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from envlex.bench import BenchContext, benchmark
+from envlex.bench import BenchContext, benchmark, cache_config
 from envlex.errors import InputError
 
 
@@ -56,11 +56,7 @@ def bench_run(ctx: BenchContext) -> None:
         )
 
         def run(ex_id: int, cache: Path, kind: str) -> None:
-            cfg = Path(tmp, f"cfg-{kind}-{ex_id}.toml")
-            # the plans and the model file's loaded form ([cache] model_files) start cold
-            cfg.write_text(
-                f'[planner]\ncache_dir = "{cache}"\n[cache]\nmodel_files = "{cache}/model-files"\n'
-            )
+            cfg = cache_config(Path(tmp, f"cfg-{kind}-{ex_id}.toml"), cache)
             argv = [sys.executable, "-m", "envlex", "--config", str(cfg), "run"]
             argv += ["--example", str(ex_id), "--model", str(model), "--json"]
             argv += ["--parser", ctx.option("parser")]

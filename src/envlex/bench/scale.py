@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from envlex.bench import BenchContext, benchmark
+from envlex.bench import BenchContext, benchmark, cache_config
 from envlex.world.environment import Atom, Environment, ObjectInfo
 
 TEXTS = (
@@ -107,10 +107,7 @@ def bench_scale(ctx: BenchContext) -> None:
             path = Path(tmp, f"env-{len(summary)}.json")
             write_environment_file(env, path)
             plans = Path(tmp, f"plans-{len(summary)}")
-            cfg = Path(tmp, f"cfg-{len(summary)}.toml")
-            cfg.write_text(
-                f'[planner]\ncache_dir = "{plans}"\n[cache]\nmodel_files = "{plans}/model-files"\n'
-            )
+            cfg = cache_config(Path(tmp, f"cfg-{len(summary)}.toml"), plans)
             runs = {
                 kind: [_run(path, text, model, cfg) for text in TEXTS]
                 for kind in ("cold", "warm")

@@ -179,7 +179,7 @@ class Synset:
         n_words = int(fields[3], 16)
         self._lemmas = [Lemma(self, _unmarked(fields[4 + 2 * i])) for i in range(n_words)]
         # The pointers are parsed when asked for, one symbol at a time: the synsets a
-        # hypernym walk reads (artifact, object, ...) point to hundreds of hyponyms, and only
+        # hypernym walk reads (artifact, object, ...) have long lists of hyponyms, and only
         # their hypernyms are asked for.
         at = 4 + 2 * n_words
         self._pointer_fields = fields[at + 1 : at + 1 + 4 * int(fields[at])]
@@ -372,10 +372,9 @@ class LazyLemmaIndex(Mapping[str, dict[str, list[int]]]):
         key = (lemma, pos)
         offsets = self._by_pos.get(key)
         if offsets is None:
-            line = find_line(self._data["a" if pos == "s" else pos], lemma.encode("utf-8"))
-            offsets = [] if line is None else _index_offsets(line)
+            offsets = self._search(lemma.encode("utf-8"), "a" if pos == "s" else pos) or []
             if pos == "s":
-                offsets = [o for o in offsets if self._is_satellite(o)]
+                offsets = self._satellites(offsets)
             self._by_pos[key] = offsets
         return offsets
 
@@ -395,15 +394,21 @@ class LazyLemmaIndex(Mapping[str, dict[str, list[int]]]):
     def _lookup(self, lemma: str) -> dict[str, list[int]]:
         key = lemma.encode("utf-8")
         senses: dict[str, list[int]] = {}
-        for pos, data in self._data.items():
-            line = find_line(data, key)
-            if line is None:
-                continue
-            offsets = _index_offsets(line)
-            senses[pos] = offsets
-            if pos == "a":  # nltk lists the satellites of an adjective under "s" as well
-                senses["s"] = [o for o in offsets if self._is_satellite(o)]
+        for pos in self._data:
+            offsets = self._search(key, pos)
+            if offsets is not None:
+                senses[pos] = offsets
+                if pos == "a":  # nltk lists the satellites of an adjective under "s" as well
+                    senses["s"] = self._satellites(offsets)
         return senses
+
+    def _search(self, key: bytes, pos: str) -> list[int] | None:
+        """The offsets on lemma ``key``'s line of the index file of ``pos`` (None: no line)."""
+        line = find_line(self._data[pos], key)
+        return None if line is None else _index_offsets(line)
+
+    def _satellites(self, offsets: list[int]) -> list[int]:
+        return [o for o in offsets if self._is_satellite(o)]
 
 
 def find_line(data: bytes | mmap.mmap, key: bytes) -> bytes | None:

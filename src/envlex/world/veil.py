@@ -368,12 +368,13 @@ class Corpus:
 
     def __getitem__(self, example_id: int) -> Example:
         if example_id not in self._cache:
-            if example_id not in set(self.all_ids):
-                raise InputError(
-                    f"no example {example_id} in {self.root} (ids 0..{max(self.all_ids)})"
-                )
+            self._known(example_id)
             self._cache[example_id] = read_example(self.root, example_id)
         return self._cache[example_id]
+
+    def _known(self, example_id: int) -> None:
+        if example_id not in set(self.all_ids):
+            raise InputError(f"no example {example_id} in {self.root} (ids 0..{max(self.all_ids)})")
 
     def examples(self, ids: Iterable[int] | None = None) -> list[Example]:
         return [self[i] for i in (self.all_ids if ids is None else ids)]
@@ -384,8 +385,7 @@ class Corpus:
         if example_id in self._cache:
             ex = self._cache[example_id]
             return ex.text, ex.clauses
-        if example_id not in set(self.all_ids):
-            raise InputError(f"no example {example_id} in {self.root} (ids 0..{max(self.all_ids)})")
+        self._known(example_id)
         return read_clauses(self.root / "examples" / f"{example_id}.clauses")
 
     @property

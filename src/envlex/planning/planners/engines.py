@@ -47,7 +47,7 @@ from envlex.planning.planners.base import (
     run_process,
     tail,
 )
-from envlex.versions import installed_version
+from envlex.versions import version_label
 
 #: Our name -> (unified-planning engine name, Python module, PyPI package).
 UP_ENGINES: dict[str, tuple[str, str, str]] = {
@@ -123,15 +123,12 @@ def _command_template(engine: Any) -> tuple[str, ...] | None:
     return template
 
 
-def _installed(dist: str) -> str:
-    return installed_version(dist) or "?"
-
-
 def _memo_path(memo_dir: Path, name: str, identity: str, package: str) -> Path:
     """Where the command of this planner, interpreter and installed versions is remembered."""
     # The environment (sys.prefix), not the interpreter's path: `python`, `python3` and the
     # `envlex` script of one virtualenv share the memo.
-    key = json.dumps([identity, sys.prefix, _installed("unified-planning"), _installed(package)])
+    versions = [version_label("unified-planning"), version_label(package)]
+    key = json.dumps([identity, sys.prefix, *versions])
     digest = hashlib.sha256(key.encode("utf-8")).hexdigest()[:16]
     return memo_dir / f"{name}-{digest}.json"
 
@@ -201,8 +198,8 @@ class UPPlanner:
             (
                 name,
                 json.dumps(self.params, sort_keys=True),
-                f"unified-planning={_installed('unified-planning')}",
-                f"{package}={_installed(package)}",
+                f"unified-planning={version_label('unified-planning')}",
+                f"{package}={version_label(package)}",
             )
         )
         self._engine_obj: Any = None

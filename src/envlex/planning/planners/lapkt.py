@@ -53,9 +53,9 @@ class LapktPlanner:
         self.search_type = search_type
         self.timeout = float(timeout)
         self.driver = lapkt_driver()
-        from envlex.versions import installed_version
+        from envlex.versions import version_label
 
-        self.identity = f"{name}:BFWS:{search_type}:lapkt={installed_version('lapkt') or '?'}"
+        self.identity = f"{name}:BFWS:{search_type}:lapkt={version_label('lapkt')}"
 
     def __repr__(self) -> str:
         return f"LapktPlanner({self.name!r}, {self.search_type!r}, timeout={self.timeout})"

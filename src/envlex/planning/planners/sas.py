@@ -36,7 +36,7 @@ from envlex.planning.planners.ground import (
     GroundTask,
     ground_text,
 )
-from envlex.versions import installed_version
+from envlex.versions import version_label
 
 #: Fast Downward's ``lama-first`` search (its driver's alias, without the translator).
 LAMA_FIRST = (
@@ -149,7 +149,7 @@ class GroundedPlanner:
         self.binary = search_binary(engine)
         self.identity = json.dumps(
             [name, "grounded", GROUNDER_VERSION, search, f"{ENGINES[engine].package}="
-             f"{installed_version(ENGINES[engine].package) or '?'}"]
+             f"{version_label(ENGINES[engine].package)}"]
         )
 
     def __repr__(self) -> str:
