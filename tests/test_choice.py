@@ -11,6 +11,7 @@ from test_inference import kitchen, lf
 from envlex.model.choice import (
     by_expected_jaccard,
     expected_jaccard,
+    kind_keys,
     relation_first,
     relation_targets,
     softmax,
@@ -49,6 +50,35 @@ def test_a_form_the_rest_of_the_mass_supports_beats_a_lone_slightly_better_one()
     out = by_expected_jaccard([lone, both, near])
     assert [c.form for c in out] == [both.form, near.form, lone.form]
     assert [c.score for c in out] == pytest.approx(sorted(util, reverse=True))
+
+
+def test_by_kind_the_burners_support_one_another_instead_of_splitting_the_mass() -> None:
+    """Four forms put the kettle on each of four burners; each shares only the lifting with
+    the others, so by object the lifting alone is the choice; by kind the four are one form,
+    and the ranker's order picks the burner."""
+    burners = [
+        _scored(f"(On Kettle StoveFire_{k}) & !(On Kettle Sink)", 1.0 - 0.01 * k)
+        for k in (1, 2, 3, 4)
+    ]
+    lift = _scored("!(On Kettle Sink)", 0.9)
+    ranked = [*burners, lift]
+    assert by_expected_jaccard(ranked)[0].form == lift.form
+    by_kind = by_expected_jaccard(ranked, by_kind=True)
+    assert by_kind[0].form == burners[0].form  # the best-scored of the four
+    util = expected_jaccard(ranked, by_kind=True)
+    p = softmax([c.score for c in ranked])
+    assert util[0] == pytest.approx(p[:4].sum() + 0.5 * p[4])
+    assert util[4] == pytest.approx(0.5 * p[:4].sum() + p[4])
+
+
+def test_kind_keys_count_each_pattern_as_often_as_it_occurs() -> None:
+    """Two books on the shelf are not one: the patterns intersect as multisets."""
+    two = lf("(On Book_1 Shelf_1) & (On Book_2 Shelf_1)").postcondition
+    one = lf("(On Book_2 Shelf_1)").postcondition
+    assert len(set(kind_keys(two))) == 2 and set(kind_keys(one)) < set(kind_keys(two))
+    util = expected_jaccard([_scored("(On Book_1 Shelf_1) & (On Book_2 Shelf_1)", 0.0),
+                             _scored("(On Book_2 Shelf_1)", 0.0)], by_kind=True)  # fmt: skip
+    assert util == pytest.approx([0.75, 0.75])  # J = 1/2 between them, 1 with themselves
 
 
 def test_ties_keep_the_score_order_and_short_lists_pass_through() -> None:

@@ -144,6 +144,25 @@ def test_protocol_report_is_deterministic_and_has_the_control(demo) -> None:  # 
     assert "overall" in table and "known" in table
 
 
+def test_a_hidden_verb_with_a_known_synonym_is_read_as_it(demo) -> None:  # noqa: ANN001
+    """With ``synonyms``, hidden *put* is read as *place* (both in put.v.01) and takes its
+    lexicon entries; a hidden verb without such a synonym is predicted as before; the control
+    never changes."""
+    fit, dev, model, comp = demo
+    verbs = protocol_verbs(fit, 3)
+    cases = [c for c in verb_cases(dev, verbs) if c.verb in ("put", "bring", "fill")]
+    assert {c.verb for c in cases} == {"put", "bring", "fill"}
+    args = (cases, verbs, model.lexicon, model.stats, model.weights, comp, InferenceConfig(), fit)
+    plain = run_protocol(*args).to_json()["clauses"]
+    read = run_protocol(*args, synonyms=0.7).to_json()["clauses"]
+    for a, b in zip(plain, read, strict=True):
+        assert a["known"] == b["known"]
+        if a["verb"] == "put":
+            assert b["hidden"]["source"] == "lexicon" and a["hidden"]["source"] != "lexicon"
+        else:
+            assert a["hidden"] == b["hidden"]
+
+
 def test_mapped_is_the_papers_threshold() -> None:
     assert Outcome("", "search", MAPPED_JACCARD, False, 0.0, 0).mapped
     assert not Outcome("", "search", MAPPED_JACCARD - 0.01, False, 0.0, 0).mapped

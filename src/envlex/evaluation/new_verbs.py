@@ -45,6 +45,7 @@ from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
 from envlex.model.ranker import Reranker, SparseRanker
+from envlex.model.ranker_train import unseen_rankers
 from envlex.model.stats import hide_verb, instances_from_examples
 from envlex.semantics.lexicon import Lexicon, training_instances
 from envlex.semantics.logical_form import LogicalForm, changed_postcondition, format_postcondition
@@ -270,6 +271,8 @@ def run_protocol(
     relation_first: bool = False,
     number_agreement: bool = False,
     hold_described: bool = False,
+    synonyms: float | None = None,
+    by_kind: bool = False,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
@@ -280,13 +283,16 @@ def run_protocol(
     every indicator naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) on the
     hidden side, whose unseen-verb ranker is ``unseen[verb]`` when given (one fit without the
     verb's clauses, :func:`unseen_rankers`); ``mbr``: it chooses by expected Jaccard at
-    ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`), ``relation_first``
-    puts the forms that do what the on/in words say first, and ``number_agreement`` those
-    with more objects of a described kind than the text names last (``hold_described``:
-    also those that end holding what it does not name). ``jobs > 1`` shares the
+    ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`; ``by_kind``: objects of one
+    category interchangeable), ``relation_first`` puts the forms that do what the on/in words
+    say first, and ``number_agreement`` those with more objects of a described kind than the
+    text names last (``hold_described``: also those that end holding what it does not name).
+    ``synonyms``: the hidden verb is read as its known WordNet synonym of at least that score,
+    if any (:class:`~envlex.semantics.synonyms.SynonymReading`). ``jobs > 1`` shares the
     cases among that many forked processes; the report is the same as with one (cases are
     independent: the lexicon does not grow here)."""
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
+    from envlex.semantics.synonyms import SynonymReading
 
     cfg = replace(cfg, grow=False)
     posts = instances_from_examples(fit_examples)  # once, for every hidden verb
@@ -305,12 +311,18 @@ def run_protocol(
 
         t, rf, na, hd = mbr_temperature, relation_first, number_agreement, hold_described
         comps = {
-            v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf, na, hd))
+            v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf, na, hd, by_kind=by_kind))
             for v, c in comps.items()
         }
-        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf, na, hd))
+        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf, na, hd, by_kind=by_kind))
     report = NewVerbReport(tuple(verbs))
+    readings = (
+        {v: SynonymReading(lex, synonyms) for v, (lex, _) in hidden.items()}
+        if synonyms is not None
+        else {}
+    )
     _WORK.update(
+        readings=readings,
         cases=cases,
         hidden=hidden,
         comps=comps,
@@ -338,9 +350,11 @@ def _predict_both(k: int) -> CaseResult:
     w = _WORK
     case: VerbCase = w["cases"][k]
     lex_h, st_h = w["hidden"][case.verb]
+    reading = w["readings"].get(case.verb)
+    seen = replace(case, clause=reading(case.clause, case.before)) if reading else case
     return CaseResult(
         case,
-        predict_case(case, lex_h, st_h, w["weights"], w["comps"][case.verb], w["cfg"]),
+        predict_case(seen, lex_h, st_h, w["weights"], w["comps"][case.verb], w["cfg"]),
         predict_case(case, w["lexicon"], w["stats"], w["weights"], w["comp"], w["cfg"]),
     )
 
@@ -364,6 +378,8 @@ def new_verb_report(
     number_agreement: bool = False,
     compounds: bool = False,
     hold_described: bool = False,
+    synonyms: float | None = None,
+    by_kind: bool = False,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
     ``mbr``, ``relation_first`` and ``number_agreement``: with ``ranker``, the envlex
@@ -419,6 +435,8 @@ def new_verb_report(
         relation_first=relation_first,
         number_agreement=number_agreement,
         hold_described=hold_described,
+        synonyms=synonyms,
+        by_kind=by_kind,
     )
     report.meta.update(
         seed=seed,
@@ -431,10 +449,12 @@ def new_verb_report(
         ranker=ranker,
         mbr=mbr,
         mbr_temperature=mbr_temperature if mbr else None,
+        mbr_by_kind=by_kind if mbr else None,
         relation_first=relation_first,
         number_agreement=number_agreement,
         hold_described=hold_described,
         compounds=compounds,
+        synonyms=synonyms,
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
@@ -448,43 +468,6 @@ def _compounded(case: VerbCase) -> VerbCase:
         clause=compound_descriptions(case.clause, case.before),
         prev_clause=compound_descriptions(prev, case.before) if prev is not None else None,
     )
-
-
-def unseen_rankers(
-    model: Any,
-    fit_examples: Sequence[Any],
-    verbs: Sequence[str],
-    comp: Components,
-    cfg: InferenceConfig,
-    jobs: int = 1,
-    progress: bool = False,
-) -> dict[str, SparseRanker]:
-    """Per hidden verb, the dev model's unseen-verb ranker fit again without that verb's
-    clauses (and with every indicator naming it as the previous verb at 0): its lists are the
-    ones training made (:func:`~envlex.model.ranker_train.hidden_lists`, same folds, same
-    weights), so only the verb's own clauses are missing."""
-    from envlex.model.ranker_train import fit_unseen, hidden_lists
-
-    meta = model.ranker.meta
-    lists = hidden_lists(
-        fit_examples, model.weights, comp, cfg,
-        folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
-        derived=model.ranker.derived_roles, backoff=bool(meta.get("unseen_backoff", False)),
-    )  # fmt: skip
-    l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
-    words = bool(meta.get("unseen_words", False))
-    predicates = bool(meta.get("word_predicates", False))
-    classes = bool(meta.get("unseen_classes", False))
-    relations = bool(meta.get("unseen_relations", False))
-    target = str(meta.get("target", "closest"))
-    return {
-        v: fit_unseen(
-            lists, l2, exclude=v, roles=roles, words=words, predicates=predicates,
-            classes=classes, target=target, relations=relations,
-            particles=bool(meta.get("unseen_particles", False)),
-        ).without_verb(v)
-        for v in verbs
-    }
 
 
 def _bar(items: Iterable[Any], total: int) -> Iterable[Any]:

@@ -11,6 +11,12 @@ literals. The candidate with the highest *expected* Jaccard with the others,
 is the one that agrees most with what the distribution as a whole says the clause changes
 (the minimum-Bayes-risk choice under the loss 1 − Jaccard), so a lone form with a slightly
 higher score loses to one the rest of the mass supports.
+
+With ``by_kind``, two objects of one category count as the same object in that Jaccard
+(literals compared as multisets of their category patterns): four candidates that put the
+kettle on each of the stove's four burners then support one another instead of splitting
+the mass, which otherwise made the one literal they share, lifting the kettle, the choice.
+Among candidates equal under it the ranker's order decides which object.
 """
 
 from __future__ import annotations
@@ -38,15 +44,37 @@ def softmax(scores: Sequence[float], temperature: float = 1.0) -> np.ndarray:
     return np.asarray(e / e.sum())
 
 
-def expected_jaccard(ranked: Sequence[Scored], temperature: float = 1.0) -> list[float]:
-    """u(c) of each candidate (in the order given) under the softmax of the scores."""
+#: A literal's category pattern: its sign, predicate and its arguments' categories.
+Pattern = tuple[bool, str, tuple[str, ...]]
+
+
+def kind_keys(post: frozenset[Literal]) -> list[tuple[Pattern, int]]:
+    """``post`` as a multiset of category patterns, one key per literal: ``(On Kettle
+    StoveFire_2)`` → ``((True, "On", ("Kettle", "StoveFire")), 0)``, the second literal
+    of the same pattern numbered 1, and so on (sets of keys then intersect as multisets)."""
+    seen: dict[Pattern, int] = {}
+    out = []
+    for lit in sorted(post, key=str):
+        kinds = tuple(category_of(a) for a in lit.atom.args)
+        pattern: Pattern = (lit.positive, lit.atom.pred, kinds)
+        k = seen[pattern] = seen.get(pattern, -1) + 1
+        out.append((pattern, k))
+    return out
+
+
+def expected_jaccard(
+    ranked: Sequence[Scored], temperature: float = 1.0, by_kind: bool = False
+) -> list[float]:
+    """u(c) of each candidate (in the order given) under the softmax of the scores
+    (``by_kind``: objects of one category interchangeable, :func:`kind_keys`)."""
     if not ranked:
         return []
     p = softmax([c.score for c in ranked], temperature)
     keep = np.flatnonzero(p >= MIN_PROBABILITY)
     # literal-incidence matrix: intersections of every pair at once, in integers
     column: dict[object, int] = {}
-    rows = [[column.setdefault(lit, len(column)) for lit in c.form.postcondition] for c in ranked]
+    keys = [kind_keys(c.form.postcondition) if by_kind else c.form.postcondition for c in ranked]
+    rows = [[column.setdefault(k, len(column)) for k in ks] for ks in keys]
     m = np.zeros((len(ranked), max(1, len(column))), dtype=np.int64)
     for i, cols in enumerate(rows):
         m[i, cols] = 1
@@ -57,13 +85,15 @@ def expected_jaccard(ranked: Sequence[Scored], temperature: float = 1.0) -> list
     return [float(x) for x in jac @ p[keep]]
 
 
-def by_expected_jaccard(ranked: Sequence[Scored], temperature: float = 1.0) -> list[Scored]:
+def by_expected_jaccard(
+    ranked: Sequence[Scored], temperature: float = 1.0, by_kind: bool = False
+) -> list[Scored]:
     """The candidates ordered by :func:`expected_jaccard`, best first, each with that as its
     score (ties by the scores' order, then by postcondition text, so the order is the same
     in every run)."""
     if len(ranked) < 2:
         return list(ranked)
-    util = expected_jaccard(ranked, temperature)
+    util = expected_jaccard(ranked, temperature, by_kind)
     order = sorted(range(len(ranked)), key=lambda i: (-util[i], rank_order(ranked[i])))
     return [replace(ranked[i], score=util[i]) for i in order]
 

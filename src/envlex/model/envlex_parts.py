@@ -26,6 +26,8 @@ class EnvlexParts:
     mbr: bool = True
     # the softmax's temperature for it: 1 is the distribution the ranker was fit as
     mbr_temperature: float = 1.0
+    # for it: objects of one category count as the same object (the kettle on any burner)
+    mbr_by_kind: bool = False
     # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
     backoff_penalty: float = 0.0
     # candidates that do what the clause's on/in words say (put X *in* Y: (In X Y)) first
@@ -45,6 +47,10 @@ class EnvlexParts:
     # an anaphor reads what the previous clause named as newer than what its plan touched
     # (the ``[model] mention_recency`` reading, for the envlex rows)
     anaphora_mentions: bool = True
+    # a verb the lexicon lacks is read as a known WordNet synonym of at least this score
+    # ("nuke" as "microwave"; semantics/synonyms.py)
+    synonyms: bool = False
+    synonym_min: float = 0.7
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -59,10 +65,11 @@ class EnvlexParts:
             )
         penalty = _number(cfg.pop("backoff_penalty", 0.0), "backoff_penalty", 0.0, True)
         temp = _number(cfg.pop("mbr_temperature", 1.0), "mbr_temperature", 0.0, False)
+        least = _number(cfg.pop("synonym_min", 0.7), "synonym_min", 0.0, False)
         bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
         if bad:
             raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
-        return cls(**cfg, backoff_penalty=penalty, mbr_temperature=temp)
+        return cls(**cfg, backoff_penalty=penalty, mbr_temperature=temp, synonym_min=least)
 
 
 def _number(value: object, key: str, low: float, inclusive: bool) -> float:
@@ -91,6 +98,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-hold": "hold_described",
     "envlex-verb-objects": "verb_objects",
     "envlex-anaphora": "anaphora_mentions",
+    "envlex-synonyms": "synonyms",
 }
 
 
@@ -120,6 +128,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "hold_described": "holding only what the text names",
         "verb_objects": "verbs that name a place",
         "anaphora_mentions": "anaphora by mention",
+        "synonyms": "reading a new verb as its synonym",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"
 

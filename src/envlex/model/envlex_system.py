@@ -38,6 +38,10 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   other literal (``InferenceConfig.search_named``; the widened search of a verb the lexicon
   lacks refers to it in any case), and the forms that put the object there come first
   (:func:`envlex.model.choice.verb_named_first`; on);
+* ``synonyms`` — a verb the lexicon lacks is read as a known verb WordNet puts in one of its
+  main synsets ("nuke" as "microwave", "lay" as "put";
+  :class:`envlex.semantics.synonyms.SynonymReading`; off: it lost on the development
+  folds, docs/model.md);
 * ``anaphora_mentions`` — after each clause, the objects its descriptions named come after
   the objects its plan touched in what an anaphor reads (``[model] mention_recency``), so
   "microwave it" after "fill it with water" means the cup, not the tap's knob (on).
@@ -77,6 +81,7 @@ from envlex.planning.solve import GoalSolver, PlanningConfig, Solution
 from envlex.protocols import Grounder, Planner, Simulator
 from envlex.semantics.backoff import BackoffEntries, VerbBackoff
 from envlex.semantics.logical_form import LogicalForm
+from envlex.semantics.synonyms import SynonymReading
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause, Description
 
@@ -84,6 +89,7 @@ __all__ = [
     "ABLATIONS",
     "BackoffEntries",
     "EnvlexParts",
+    "Reading",
     "Realizer",
     "ablation_label",
     "demonstration_origin",
@@ -168,6 +174,19 @@ def learned_shaping(configured: tuple[str, ...]) -> tuple[str, ...]:
     return (*first, LEARNED_STYLE, *(s for s in configured if s == RELEASE_UNASKED))
 
 
+@dataclass(frozen=True)
+class Reading:
+    """``ModelSystem.rewrite``: the envlex system's reading of a clause, compound
+    descriptions first (``compounds``), then the verb's known synonym (``synonyms``)."""
+
+    compounds: bool
+    synonyms: SynonymReading | None
+
+    def __call__(self, clause: Clause, env: Environment) -> Clause:
+        read = compound_descriptions(clause, env) if self.compounds else clause
+        return self.synonyms(read, env) if self.synonyms is not None else read
+
+
 def make_envlex_system(
     key: str,
     model: Model,
@@ -208,6 +227,7 @@ def make_envlex_system(
             chosen.number_agreement,
             chosen.hold_described,
             chosen.verb_objects,
+            chosen.mbr_by_kind,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
@@ -217,8 +237,9 @@ def make_envlex_system(
         system.config = replace(system.config, mention_recency=True)
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):
         system.comp.skip = AbsentObject(grounder)
-    if chosen.compounds:
-        system.rewrite = compound_descriptions
+    reading = SynonymReading(system.lexicon, chosen.synonym_min) if chosen.synonyms else None
+    if chosen.compounds or reading is not None:
+        system.rewrite = Reading(chosen.compounds, reading)
     if chosen.backoff:
         system.comp.extra_entries = BackoffEntries(
             VerbBackoff(system.lexicon), chosen.backoff_penalty

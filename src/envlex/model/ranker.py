@@ -296,7 +296,8 @@ class Reranker:
     before that, those that end holding a graspable object no description names
     (:func:`envlex.model.choice.held_described`). ``verb_objects``: those that put the object
     in or on the place the verb names come first, for a known verb too
-    (:func:`envlex.model.choice.verb_named_first`)."""
+    (:func:`envlex.model.choice.verb_named_first`). ``by_kind``: the expected Jaccard counts
+    objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`)."""
 
     ranker: SparseRanker
     mbr: bool = False
@@ -305,6 +306,7 @@ class Reranker:
     agree_number: bool = False
     hold_described: bool = False
     verb_objects: bool = False
+    by_kind: bool = False
 
     def __call__(
         self,
@@ -328,7 +330,7 @@ class Reranker:
             ]
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
-                ordered = by_expected_jaccard(ordered, self.temperature)
+                ordered = by_expected_jaccard(ordered, self.temperature, self.by_kind)
         if self.verb_objects:
             ordered = verb_named_first(ordered, clause, env, described or {})
         if self.hold_described:

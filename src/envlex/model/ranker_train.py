@@ -46,7 +46,7 @@ from envlex.workers import ordered_map
 from envlex.world.veil import Example
 
 if TYPE_CHECKING:
-    from envlex.model.train import TrainConfig
+    from envlex.model.train import Model, TrainConfig
 
 #: What the workers of :func:`rank_lists` need (set before forking, inherited).
 _LISTS: dict[str, Any] = {}
@@ -394,3 +394,47 @@ def train_ranker(
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out", target))
     return SparseRanker(ranker.dense, ranker.names, ranker.sparse, meta, unseen)
+
+
+def unseen_rankers(
+    model: Model,
+    fit_examples: Sequence[Example],
+    verbs: Sequence[str],
+    comp: Components,
+    cfg: InferenceConfig,
+    jobs: int = 1,
+    progress: bool = False,
+) -> dict[str, SparseRanker]:
+    """Per hidden verb, the dev model's unseen-verb ranker fit again without that verb's
+    clauses (and with every indicator naming it as the previous verb at 0): its lists are the
+    ones training made (:func:`~envlex.model.ranker_train.hidden_lists`, same folds, same
+    weights), so only the verb's own clauses are missing."""
+    if model.ranker is None:
+        raise ValueError("the model has no sparse ranker")
+    meta = model.ranker.meta
+    lists = hidden_lists(
+        fit_examples, model.weights, comp, cfg,
+        folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
+        derived=model.ranker.derived_roles, backoff=bool(meta.get("unseen_backoff", False)),
+    )  # fmt: skip
+    l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
+    words = bool(meta.get("unseen_words", False))
+    predicates = bool(meta.get("word_predicates", False))
+    classes = bool(meta.get("unseen_classes", False))
+    relations = bool(meta.get("unseen_relations", False))
+    target = str(meta.get("target", "closest"))
+    return {
+        v: fit_unseen(
+            lists,
+            l2,
+            exclude=v,
+            roles=roles,
+            words=words,
+            predicates=predicates,
+            classes=classes,
+            target=target,
+            relations=relations,
+            particles=bool(meta.get("unseen_particles", False)),
+        ).without_verb(v)
+        for v in verbs
+    }

@@ -35,6 +35,7 @@ from envlex.planning.planners import make_planner
 from envlex.planning.planners.logged import LoggingPlanner
 from envlex.planning.solve import PlanningConfig, memo_stats, time_limit
 from envlex.protocols import Planner, Simulator, System
+from envlex.semantics.synonyms import read_as
 from envlex.world.action import Action
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause, ClauseTrace, TextInput
@@ -122,7 +123,7 @@ def carry_out(
     start = time.perf_counter()
     pred = system.predict(TextInput(text_id, text, tuple(clauses), env))
     times["infer_s"] = time.perf_counter() - start
-    clauses = pred.read or clauses  # the report shows the clauses as the system read them
+    given, clauses = clauses, pred.read or clauses  # the report shows them as read
     traces = list(pred.trace)
     if len(traces) != len(clauses):  # a system may trace fewer clauses: pad for display
         traces += [ClauseTrace(str(c)) for c in clauses[len(traces) :]]
@@ -133,7 +134,7 @@ def carry_out(
         files = write_pddl(emit_dir, env, clauses, traces, simulator, prune=prune)
         times["emit_pddl_s"] = time.perf_counter() - t0
     reports = tuple(
-        ClauseReport(i, c, tr, describe_origin(tr, origin_lookup), files.get(i, ""))
+        ClauseReport(i, c, tr, _origin(tr, origin_lookup, given[i], c), files.get(i, ""))
         for i, (c, tr) in enumerate(zip(clauses, traces, strict=False))
     )
     return RunReport(
@@ -151,6 +152,12 @@ def carry_out(
         planner_stats() if planner_stats else {},
         str(emit_dir) if emit_dir else "",
     )
+
+
+def _origin(trace: ClauseTrace, lookup: Lookup | None, given: Clause, read: Clause) -> str:
+    """Where the postcondition came from, and how the verb was read when not as written."""
+    origin, note = describe_origin(trace, lookup), read_as(given, read)
+    return f"{origin}; {note}" if origin and note else origin or note
 
 
 def planner_stats(planner: Planner) -> dict[str, Any]:

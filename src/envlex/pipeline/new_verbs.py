@@ -43,6 +43,7 @@ def new_verbs(
     if backoff_penalty is None:
         backoff_penalty = parts.backoff_penalty
     mbr = ranker and parts.mbr  # the envlex system's choice goes with its ranker
+    synonyms = parts.synonym_min if ranker and parts.synonyms else None  # an envlex part
     results = ResultCache(cache_dir(pipe.config, "results") if cache else None)
     key = result_key(
         run_context(pipe.config, pipe.planner.name, corpus_digest(corpus.root)),
@@ -54,6 +55,7 @@ def new_verbs(
         ranker=ranker,
         mbr=mbr,
         mbr_temperature=parts.mbr_temperature if mbr else None,
+        synonyms=synonyms,
     )
     found = results.get(key)
     if isinstance(found, NewVerbReport):
@@ -78,6 +80,8 @@ def new_verbs(
         number_agreement=parts.number_agreement,
         compounds=parts.compounds,
         hold_described=parts.hold_described,
+        synonyms=synonyms,
+        by_kind=parts.mbr_by_kind,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
