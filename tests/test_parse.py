@@ -322,6 +322,17 @@ def test_condition_without_comma_before_its_main_clause() -> None:
     assert out[1].condition is not None and out[1].condition.subject is None
 
 
+def test_a_state_word_after_the_copula_ends_a_condition_without_comma() -> None:
+    """"on", "off", "open" after "is" name the state; the verb after them starts the main
+    clause, as a comma would have it."""
+    for cond, main in (("the tv is off", "turn it on"), ("the tv is not on", "turn it on"),
+                       ("the fridge is open", "close it")):  # fmt: skip
+        plain = parse(f"if {cond} {main}")
+        assert len(plain) == 1 and plain[0].condition is not None, cond
+        assert plain == parse(f"if {cond}, {main}"), cond
+        assert plain[0].condition.text == cond
+
+
 def test_parse_condition_patterns() -> None:
     c = parse_condition("if", "there is water in the mug".split())
     assert (c.subject.head, c.relation, c.obj.head) == ("water", "in", "mug")

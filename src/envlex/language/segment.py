@@ -399,10 +399,18 @@ def _verb_at(words: Sequence[str], i: int, conn: str, frame_in_sentence: bool) -
     return np_start(nxt) or nxt is not None and w in PARTICLES.get(nxt, ())
 
 
+#: Verbs after which "on", "off", "in" are a state, not a preposition ("the tv is off").
+_COPULAS = frozenset({"is", "are", "was", "were", "be", "stays", "remains"})
+
+
 def _split_condition(words: Sequence[str]) -> int:
-    """Where a condition without a comma ends and its main clause begins ("if X put Y")."""
+    """Where a condition without a comma ends and its main clause begins ("if X put Y"; "if
+    the tv is off turn it on", where "off" is the state the copula names)."""
     for i in range(2, len(words)):
         w, prev = words[i], words[i - 1]
+        before = [x for x in words[max(0, i - 3) : i - 1] if x not in {"not", "n't"}]
+        if strong_verb(w) and prev in PREPOSITIONS and before and before[-1] in _COPULAS:
+            return i
         if strong_verb(w) and prev not in MODALS | SUBJECTS | PRONOUNS | PREPOSITIONS | {
             "to",
             "is",
