@@ -44,6 +44,14 @@ from envlex.language.conditions import (
 from envlex.language.flow import FlowGraph, FlowLike
 from envlex.language.lexical import tokenize
 from envlex.language.segment import (
+    CondItem,
+    FrameItem,
+    np_start,
+    sentence_items,
+    sentences,
+    strong_verb,
+)
+from envlex.language.words import (
     ADVERBS,
     CONJUNCTIONS,
     DETERMINERS,
@@ -54,19 +62,8 @@ from envlex.language.segment import (
     PREPOSITIONS,
     RELATIVES,
     TIME_UNITS,
-    CondItem,
-    FrameItem,
-    np_start,
-    sentence_items,
-    sentences,
-    strong_verb,
 )
-from envlex.world.instruction import (
-    Clause,
-    Condition,
-    Description,
-    Relation,
-)
+from envlex.world.instruction import Clause, Condition, Description, Relation
 
 if TYPE_CHECKING:
     import networkx as nx
