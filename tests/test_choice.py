@@ -158,6 +158,41 @@ def test_relation_first_puts_the_forms_that_do_what_the_word_says_first() -> Non
     assert plain[0].form == ranked[0].form  # without the switch the held cup wins
 
 
+def test_target_first_puts_the_forms_that_touch_what_the_word_names_first() -> None:
+    """Looser than relation_first: any literal over the object after "on" (or a part of it)
+    counts; a form that only picks the cup up goes after them."""
+    from envlex.model.choice import relation_objects, target_first
+
+    env = kitchen()
+    clause = _put_cup_on_table()
+    described = {"Cup_1": "d0", "Table_1": "d1"}
+    assert relation_objects(clause, described) == {"Table_1"}
+    ranked = [
+        _scored("(Grasping Robot Cup_1)", 0.0),
+        _scored("(Near Robot Table_1) & (Grasping Robot Cup_1)", 0.0),
+        _scored("(On Cup_1 Sink_1)", 0.0),
+        _scored("(On Cup_1 Table_1)", 0.0),
+    ]
+    out = target_first(ranked, clause, described)
+    assert [c.form for c in out] == [ranked[i].form for i in (1, 3, 0, 2)]  # stable
+    assert target_first(ranked[:1], clause, described) == ranked[:1]  # none touches: as given
+    stove = _scored("(On Kettle StoveFire_2)", 0.0)
+    lift = _scored("!(On Kettle Sink_1)", 0.0)
+    on_stove = Clause(
+        "put",
+        (Description.from_text("kettle"), Description.from_text("stove")),
+        (Relation(0, 1, "on"),),
+    )
+    got = target_first([lift, stove], on_stove, {"Kettle": "d0", "Stove": "d1"})
+    assert got[0].form == stove.form  # a burner is a part of the stove
+    names = ("va|put|+Grasping(Robot,x)",)
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([1.0]))
+    first = Reranker(ranker, mbr=True, target_first=True)(clause, None, env, ranked, described)
+    assert "Table_1" in str(first[0].form.postcondition)
+    plain = Reranker(ranker, mbr=True)(clause, None, env, ranked, described)
+    assert plain[0].form == ranked[0].form  # without the switch the held cup wins
+
+
 def test_number_agreement_puts_the_forms_with_more_of_a_kind_than_named_last() -> None:
     from envlex.model.choice import number_agreement
 

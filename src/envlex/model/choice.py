@@ -29,7 +29,7 @@ import numpy as np
 from envlex.model.features import relation_pairs
 from envlex.model.scored import Scored, rank_order
 from envlex.semantics.search import plural, verb_named
-from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of, part_of
 from envlex.world.instruction import Clause
 
 #: Candidates with less probability than this are left out of the expectation (they could
@@ -128,6 +128,32 @@ def relation_first(
     forms most candidates share (walk there, pick it up), so "put the syrup in the fridge"
     could end with the syrup held next to the fridge."""
     return _holding_first(ranked, relation_targets(clause, env, described))
+
+
+def relation_objects(clause: Clause, described: Mapping[str, str]) -> frozenset[str]:
+    """The objects the clause's on/in words put something on or in (the best object of the
+    description after the word): "put the ramen on the table" → ``{Counter_1}``."""
+    pairs = relation_pairs(clause, by_description(described).get)
+    return frozenset(t[1][1] for t in pairs if t and t[0] in PLACING and t[1][0] != t[1][1])
+
+
+def target_first(
+    ranked: Sequence[Scored], clause: Clause, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that change something about every object the on/in
+    words name (a literal over it or a part of it: ``StoveFire_2`` for "the stove") first,
+    in their order otherwise; unchanged when every candidate or none does. Looser than
+    :func:`relation_first`: "put the ramen on the table" need not end with the ramen on
+    the counter, but a form that only picks the ramen up goes after those that go there."""
+    targets = relation_objects(clause, described)
+    if not targets:
+        return list(ranked)
+
+    def misses(c: Scored) -> bool:
+        objs = {x for lit in c.form.postcondition for x in lit.atom.args}
+        return not all(any(o == t or part_of(o, t) for o in objs) for t in targets)
+
+    return _stable_by(ranked, [misses(c) for c in ranked])
 
 
 def verb_named_first(

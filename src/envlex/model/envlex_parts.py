@@ -32,6 +32,8 @@ class EnvlexParts:
     backoff_penalty: float = 0.0
     # candidates that do what the clause's on/in words say (put X *in* Y: (In X Y)) first
     relation_first: bool = False
+    # looser: candidates that change something about what the on/in words name come first
+    relation_target: bool = False
     # a clause whose object is a kind of thing this home lacks ("grab the remote") is skipped
     skip_absent: bool = True
     # candidates with more objects of a described kind than the text names ("take the book":

@@ -30,6 +30,7 @@ from envlex.model.choice import (
     held_described,
     number_agreement,
     relation_first,
+    target_first,
     verb_named_first,
 )
 from envlex.model.features import N_FEATURES
@@ -297,7 +298,9 @@ class Reranker:
     (:func:`envlex.model.choice.held_described`). ``verb_objects``: those that put the object
     in or on the place the verb names come first, for a known verb too
     (:func:`envlex.model.choice.verb_named_first`). ``by_kind``: the expected Jaccard counts
-    objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`)."""
+    objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`).
+    ``target_first``: after number agreement, those that change something about what the
+    on/in words name come first (:func:`envlex.model.choice.target_first`)."""
 
     ranker: SparseRanker
     mbr: bool = False
@@ -307,6 +310,7 @@ class Reranker:
     hold_described: bool = False
     verb_objects: bool = False
     by_kind: bool = False
+    target_first: bool = False
 
     def __call__(
         self,
@@ -337,6 +341,8 @@ class Reranker:
             ordered = held_described(ordered, env, described or {})
         if self.agree_number:
             ordered = number_agreement(ordered, clause, described or {})
+        if self.target_first:
+            ordered = target_first(ordered, clause, described or {})
         if self.relation_first:
             ordered = relation_first(ordered, clause, env, described or {})
         return ordered
