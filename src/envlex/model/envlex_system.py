@@ -20,7 +20,9 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   under the ranker's softmax is tried first (:mod:`envlex.model.choice`), not the one of
   highest score;
 * ``relation_first`` — then the candidates that hold what the clause's on/in words ask for
-  come first (:func:`envlex.model.choice.relation_first`; off);
+  come first (:func:`envlex.model.choice.relation_first`; off); ``relation_target``, looser,
+  those with a literal over each object those words name
+  (:func:`envlex.model.choice.target_first`; off: both lost on the development folds);
 * ``skip_absent`` — a clause whose first description names a kind of thing the home lacks
   is not carried out (:class:`AbsentObject`; on);
 * ``number_agreement`` — with the sparse ranker, candidates that involve more objects of a
