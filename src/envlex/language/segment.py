@@ -3,8 +3,8 @@
 :func:`sentences` cuts a token stream into sentences; :func:`sentence_items` cuts a sentence
 into verb frames (:class:`FrameItem`, the words of one verb phrase) and condition phrases
 (:class:`CondItem`) in text order, with the connective that opened each. The word classes are
-small closed lists plus WordNet's parts of speech. :mod:`envlex.language.parse` turns the
-items into clauses and the control-flow graph.
+small closed lists (:mod:`envlex.language.words`) plus WordNet's parts of speech.
+:mod:`envlex.language.parse` turns the items into clauses and the control-flow graph.
 """
 
 from __future__ import annotations

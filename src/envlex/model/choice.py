@@ -54,7 +54,7 @@ def kind_keys(post: frozenset[Literal]) -> list[tuple[Pattern, int]]:
     of the same pattern numbered 1, and so on (sets of keys then intersect as multisets)."""
     seen: dict[Pattern, int] = {}
     out = []
-    for lit in sorted(post, key=str):
+    for lit in post:  # which of two equal patterns is numbered 0 does not matter
         kinds = tuple(category_of(a) for a in lit.atom.args)
         pattern: Pattern = (lit.positive, lit.atom.pred, kinds)
         k = seen[pattern] = seen.get(pattern, -1) + 1

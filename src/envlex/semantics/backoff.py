@@ -93,9 +93,7 @@ class VerbBackoff:
         self.lexicon = lexicon
         self.params = params
         if relatedness is None:
-            verbs = sorted({verb_key(e.verb) for e in lexicon})
-            known = {v: _verb_count(lexicon, v) for v in verbs}
-            known = {v: n for v, n in known.items() if n >= params.min_verb_count}
+            known = known_verbs(lexicon, params.min_verb_count)
             relatedness = VerbRelatedness(known, verb_params or VerbParams())
         self.relatedness = relatedness
 
@@ -128,6 +126,14 @@ class VerbBackoff:
         """:meth:`entries_for` the clause's verb with its particles (read from its sentence
         when the parse kept none, :func:`~envlex.language.verbs.clause_particles`)."""
         return self.entries_for(clause.verb, clause_particles(clause))
+
+
+def known_verbs(lexicon: Lexicon, min_count: int) -> dict[str, int]:
+    """The lexicon's verb keys with at least ``min_count`` training occurrences, and those
+    counts: the verbs a new verb may be related to (a verb seen once is as often a parse
+    error as a verb)."""
+    counts = {v: _verb_count(lexicon, v) for v in sorted({verb_key(e.verb) for e in lexicon})}
+    return {v: n for v, n in counts.items() if n >= min_count}
 
 
 def _verb_count(lexicon: Lexicon, verb: str) -> int:

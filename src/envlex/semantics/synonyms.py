@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, replace
 from envlex.language.lexical import verb_key
 from envlex.language.verbs import VerbParams, VerbRelatedness, VerbRelation, clause_particles
 from envlex.protocols import Lexicon
+from envlex.semantics.backoff import known_verbs
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause
 
@@ -49,9 +50,7 @@ class SynonymReading:
     relatedness: VerbRelatedness = field(init=False)
 
     def __post_init__(self) -> None:
-        verbs = sorted({verb_key(e.verb) for e in self.lexicon})
-        counts = {v: _verb_count(self.lexicon, v) for v in verbs}
-        known = {v: n for v, n in counts.items() if n >= MIN_VERB_COUNT}
+        known = known_verbs(self.lexicon, MIN_VERB_COUNT)
         self.relatedness = VerbRelatedness(known, self.verb_params or VerbParams())
 
     def synonym(self, clause: Clause) -> VerbRelation | None:
@@ -82,8 +81,3 @@ def read_as(original: Clause, read: Clause) -> str:
     if verb_key(original.verb) == verb_key(read.verb):
         return ""
     return f"verb '{original.verb}' read as its WordNet synonym '{read.verb}'"
-
-
-def _verb_count(lexicon: Lexicon, verb: str) -> int:
-    count = getattr(lexicon, "verb_count", None)
-    return int(count(verb)) if callable(count) else len(lexicon.entries(verb))
