@@ -110,3 +110,29 @@ def test_a_model_that_does_not_pickle_is_run_from_the_json(demo_model_file, tmp_
     monkeypatch.setattr(loaded.pickle, "dumps", refuse)
     first = _report(_config(tmp_path, str(kept)), model)
     assert read_loaded(model, kept) is None and first["exit_status"] == 0
+
+
+def test_the_directory_keeps_only_the_loaded_forms_used_last(demo_model_file, tmp_path) -> None:
+    """Writing a loaded form removes all but the KEEP used last (stale ones from older code
+    pile up otherwise); reading one counts as using it."""
+    import os
+
+    from envlex.model.loaded import KEEP, prune
+
+    model = tmp_path / "model.json"
+    shutil.copy(demo_model_file, model)
+    kept = tmp_path / "loaded"
+    kept.mkdir()
+    old = [kept / f"model-{i:032x}.pickle" for i in range(KEEP + 2)]
+    for i, p in enumerate(old):
+        p.write_bytes(b"stale")
+        os.utime(p, (1_000_000 + i, 1_000_000 + i))  # old[0] used longest ago
+    _report(_config(tmp_path, str(kept)), model)  # writes this file's loaded form
+    left = set(kept.glob("model-*.pickle"))
+    assert len(left) == KEEP and loaded_path(model, kept) in left
+    assert left - {loaded_path(model, kept)} == set(old[-(KEEP - 1) :])
+    # a read marks the form used: it outlives forms written after it
+    os.utime(loaded_path(model, kept), (1_000_000, 1_000_000))
+    assert read_loaded(model, kept) is not None
+    assert loaded_path(model, kept) not in prune(kept, 1)
+    assert list(kept.glob("model-*.pickle")) == [loaded_path(model, kept)]

@@ -233,14 +233,36 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True, True, True, True, True, True) == ()
-    assert _dropped(True, True, True, True, True, True) == ("pt",)
-    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt")
-    assert _dropped(False, True, True, True, True, True, True) == ("rg",)
-    assert _dropped(True, False, True, True, True, True, True) == ("ws",)
-    assert _dropped(True, True, True, True, True, particles=True) == ("vr",)
-    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == ("rw",)
-    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw", "vr", "pt")
+    assert _dropped(True, True, True, True, True, True, True, True) == ()
+    assert _dropped(True, True, True, True, True, True, True) == ("nm",)
+    assert _dropped(True, True, True, True, True, True, names=True) == ("pt",)
+    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt", "nm")
+    assert _dropped(False, True, True, True, True, True, True, True) == ("rg",)
+    assert _dropped(True, False, True, True, True, True, True, True) == ("ws",)
+    assert _dropped(True, True, True, True, True, particles=True, names=True) == ("vr",)
+    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == ("rw", "nm")
+    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm")
+
+
+def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -> None:
+    """nm: a literal over one of several objects of a kind no description names (a burner
+    for "the stove") with the objects' names, so the ranker can learn which burner people
+    use; none over an object named by its kind alone or of a described kind (which cup, the
+    text says), and none when the ranker skips the family; the main ranker weighs it, the
+    unseen-verb ranker does not."""
+    env = kitchen()
+    put = Clause("put", (Description("kettle", "kettle"), Description("stove", "stove")),
+                 (), "put the kettle and the cup on the stove")  # fmt: skip
+    ctx = rank_context(put, None, env.atoms, {"Kettle": "d0", "Stove": "d1", "Cup_1": "d2"})
+    form = lf("(On Kettle StoveFire_3) & (Near Robot StoveFire_3) & !(On Cup_2 Sink)")
+    nm = sorted(n for n in indicators(ctx, form, "search") if n.startswith("nm|"))
+    assert nm == ["nm|+Near(Robot,StoveFire_3)", "nm|+On(Kettle,StoveFire_3)"]
+    plain = indicators(ctx, lf("(state Kettle Water) & (Grasping Robot Cup_1)"), "search")
+    assert not any(n.startswith("nm|") for n in plain)
+    assert not any(n.startswith("nm|") for n in indicators(ctx, form, "x", frozenset({"nm"})))
+    from envlex.model.train import TrainConfig
+
+    assert TrainConfig().ranker_names
 
 
 def test_particle_indicators_pair_the_verbs_particle_with_what_changes() -> None:

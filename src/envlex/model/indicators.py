@@ -44,6 +44,11 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   ``L`` and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
   whatever the verb (off by default: ``[model] ranker_relations`` and
   ``ranker_unseen_relations``; docs/model.md).
+* ``nm`` a literal of the postcondition over one of several objects of a kind that no
+  description names, with the objects' names (``+On(Kettle,StoveFire_3)`` for "put the
+  kettle on the stove"): which of the four burners the demonstrators used, where the text
+  leaves it open and the category-level families cannot tell them apart (the main ranker
+  only: ``[model] ranker_names``; docs/model.md).
 """
 
 from __future__ import annotations
@@ -63,7 +68,7 @@ from envlex.world.instruction import Clause
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
     "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw", "vr",
-    "pt",
+    "pt", "nm",
 )  # fmt: skip
 
 
@@ -208,7 +213,7 @@ def _derived_role(obj: str, ctx: RankContext) -> str:
 
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
 #: when scoring with a ranker that has none of their names.
-OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw", "vr", "pt"})
+OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm"})
 
 
 def indicators(
@@ -251,7 +256,19 @@ def indicators(
         out.extend(_relation_indicators(ctx, post))
     if "pt" not in skip:
         out.extend(_particle_indicators(ctx.particles, post))
+    if "nm" not in skip:
+        kinds = {category_of(o) for o in ctx.described}
+        out.extend(f"nm|{_shown(lit, str)}" for lit in post if _numbered(lit, kinds))
     return out
+
+
+def _numbered(lit: Literal, described: set[str]) -> bool:
+    """Whether a literal names one of several objects of a kind that no description names
+    (``StoveFire_3`` for "put the kettle on the stove"): which one, the text leaves open."""
+    return any(
+        a != ROBOT and category_of(a) != a and category_of(a) not in described
+        for a in lit.atom.args[:2]
+    )
 
 
 def _particle_indicators(particles: Iterable[str], post: Iterable[Literal]) -> list[str]:

@@ -8,7 +8,9 @@ postconditions. The loaded model (with that index built) is pickled into a cache
 was built by and the interpreter's version, and the next run unpickles it. A file is only
 ever pickled after it was read and checked, so a loaded form stands for a checked file; one
 that does not unpickle is read from the JSON again. The directory is the user's own, like
-the plan cache: a pickle is code, so nothing from elsewhere belongs there.
+the plan cache: a pickle is code, so nothing from elsewhere belongs there. A directory
+keeps the :data:`KEEP` loaded forms used last: any change of the code makes every older one
+stale, and each is a few megabytes.
 """
 
 from __future__ import annotations
@@ -24,6 +26,9 @@ from envlex.files import write_atomic
 from envlex.model.store import StoredModel
 from envlex.model.train import code_digest
 from envlex.versions import installed_version
+
+#: How many loaded forms a directory keeps; writing one more removes the least recently used.
+KEEP = 8
 
 
 def loaded_path(model_file: str | Path, directory: str | Path) -> Path | None:
@@ -62,6 +67,10 @@ def read_loaded(model_file: str | Path, directory: str | Path) -> StoredModel | 
         return None
     if not isinstance(stored, StoredModel):
         return None
+    try:
+        os.utime(where)  # used now: the last to be pruned
+    except OSError:
+        pass
     stored.path = str(model_file)
     return stored
 
@@ -84,4 +93,22 @@ def write_loaded(stored: StoredModel, model_file: str | Path, directory: str | P
     try:
         write_atomic(where, data)
     except OSError:
-        pass
+        return
+    prune(where.parent, KEEP)
+
+
+def prune(directory: Path, keep: int) -> list[Path]:
+    """Remove all but the ``keep`` loaded forms of ``directory`` used (or written) last;
+    the removed paths. A file another run removes first is no error."""
+
+    def used(p: Path) -> float:
+        try:
+            return p.stat().st_mtime
+        except OSError:
+            return float("-inf")
+
+    forms = sorted(directory.glob("model-*.pickle"), key=used, reverse=True)
+    gone = forms[max(0, keep) :]
+    for old in gone:
+        old.unlink(missing_ok=True)
+    return gone

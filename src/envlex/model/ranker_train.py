@@ -240,16 +240,17 @@ def _dropped(
     relations: bool = False,
     verb_roles: bool = False,
     particles: bool = False,
+    names: bool = False,
 ) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
     state family unless ``words``, the word × predicate family unless ``predicates``, the
     verb-class family unless ``classes`` (only ever the unseen-verb ranker's), the
     relation-word family unless ``relations``, the verb × role family unless ``verb_roles``
     (only ever the main ranker's: a new verb has no indicator of its own), the particle
-    family unless ``particles``."""
+    family unless ``particles``, the object-name family unless ``names``."""
     switches = (
         ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations),
-        ("vr", verb_roles), ("pt", particles),
+        ("vr", verb_roles), ("pt", particles), ("nm", names),
     )  # fmt: skip
     return tuple(f for f, keep in switches if not keep)
 
@@ -297,6 +298,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         target=tcfg.ranker_target,
         particles=tcfg.ranker_particles,
         unseen_particles=tcfg.ranker_unseen_particles,
+        names=tcfg.ranker_names,
     )
 
 
@@ -327,6 +329,7 @@ def train_ranker(
     target: str = "closest",
     particles: bool = False,
     unseen_particles: bool = False,
+    names: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -345,7 +348,8 @@ def train_ranker(
     ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
     new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
     first (:data:`~envlex.model.ranker.TARGETS`); ``particles`` / ``unseen_particles``: the
-    main / unseen-verb ranker weighs the particle family ``pt``.
+    main / unseen-verb ranker weighs the particle family ``pt``; ``names``: the main ranker
+    weighs the object-name family ``nm``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -364,12 +368,12 @@ def train_ranker(
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
     drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles,
-                    particles=particles)  # fmt: skip
+                    particles=particles, names=names)  # fmt: skip
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
-        relations=relations, verb_roles=verb_roles, particles=particles,
+        relations=relations, verb_roles=verb_roles, particles=particles, names=names,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))

@@ -93,8 +93,7 @@ class TrainConfig:
     ranker: bool = True  # the sparse ranker (model.ranker); its lists' folds, its L2 penalty
     ranker_folds: int = 3
     ranker_l2: float = 3e-3  # chosen on the dev split (docs/model.md, "The sparse ranker")
-    # its unseen-verb ranker (lists with each clause's verb hidden) and that one's L2 penalty
-    ranker_unseen: bool = True
+    ranker_unseen: bool = True  # its unseen-verb ranker (lists with each clause's verb hidden)
     ranker_unseen_l2: float = 1e-3  # chosen on the new-verb protocol (docs/model.md)
     # indicator families, main / unseen-verb ranker: rg, ws; wp in both (docs/model.md)
     ranker_roles: bool = False
@@ -112,6 +111,7 @@ class TrainConfig:
     ranker_target: str = "closest"  # what the rankers' fits put first (ranker.TARGETS)
     ranker_particles: bool = True  # pt: verb particle × literal, main / unseen ranker
     ranker_unseen_particles: bool = False
+    ranker_names: bool = True  # nm: which of several alike objects, main ranker (docs/model.md)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
