@@ -248,8 +248,7 @@ def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -
     """nm: a literal over one of several objects of a kind no description names (a burner
     for "the stove") with the objects' names, so the ranker can learn which burner people
     use; none over an object named by its kind alone or of a described kind (which cup, the
-    text says), and none when the ranker skips the family; the main ranker weighs it, the
-    unseen-verb ranker does not."""
+    text says), and none when the ranker skips the family; both rankers weigh it."""
     env = kitchen()
     put = Clause("put", (Description("kettle", "kettle"), Description("stove", "stove")),
                  (), "put the kettle and the cup on the stove")  # fmt: skip
@@ -262,7 +261,7 @@ def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -
     assert not any(n.startswith("nm|") for n in indicators(ctx, form, "x", frozenset({"nm"})))
     from envlex.model.train import TrainConfig
 
-    assert TrainConfig().ranker_names
+    assert TrainConfig().ranker_names and TrainConfig().ranker_unseen_names
 
 
 def test_particle_indicators_pair_the_verbs_particle_with_what_changes() -> None:

@@ -47,8 +47,8 @@ words and the current environment (:class:`RankContext`); a family is a name's p
 * ``nm`` a literal of the postcondition over one of several objects of a kind that no
   description names, with the objects' names (``+On(Kettle,StoveFire_3)`` for "put the
   kettle on the stove"): which of the four burners the demonstrators used, where the text
-  leaves it open and the category-level families cannot tell them apart (the main ranker
-  only: ``[model] ranker_names``; docs/model.md).
+  leaves it open and the category-level families cannot tell them apart (both rankers:
+  ``[model] ranker_names`` and ``ranker_unseen_names``; docs/model.md).
 """
 
 from __future__ import annotations

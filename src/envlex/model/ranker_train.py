@@ -220,14 +220,15 @@ def fit_unseen(
     target: str = "closest",
     relations: bool = False,
     particles: bool = False,
+    names: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
     the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``;
     ``relations``: with the relation-word family ``rw``; ``particles``: with the particle
-    family ``pt``."""
-    drop = _dropped(roles, words, predicates, classes, relations, particles=particles)
+    family ``pt``; ``names``: with the object-name family ``nm``."""
+    drop = _dropped(roles, words, predicates, classes, relations, particles=particles, names=names)
     ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop, target=target)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
@@ -299,6 +300,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         particles=tcfg.ranker_particles,
         unseen_particles=tcfg.ranker_unseen_particles,
         names=tcfg.ranker_names,
+        unseen_names=tcfg.ranker_unseen_names,
     )
 
 
@@ -330,6 +332,7 @@ def train_ranker(
     particles: bool = False,
     unseen_particles: bool = False,
     names: bool = False,
+    unseen_names: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -348,8 +351,8 @@ def train_ranker(
     ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
     new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
     first (:data:`~envlex.model.ranker.TARGETS`); ``particles`` / ``unseen_particles``: the
-    main / unseen-verb ranker weighs the particle family ``pt``; ``names``: the main ranker
-    weighs the object-name family ``nm``.
+    main / unseen-verb ranker weighs the particle family ``pt``; ``names`` /
+    ``unseen_names``: the main / unseen-verb ranker weighs the object-name family ``nm``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -382,7 +385,7 @@ def train_ranker(
         hidden = groups[n_known:]
         drop = _dropped(
             unseen_roles, unseen_words, word_predicates, unseen_classes, unseen_relations,
-            particles=unseen_particles,
+            particles=unseen_particles, names=unseen_names,
         )  # fmt: skip
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop, target=target)
         meta.update(
@@ -394,6 +397,7 @@ def train_ranker(
             unseen_relations=unseen_relations,
             unseen_backoff=unseen_backoff,
             unseen_particles=unseen_particles,
+            unseen_names=unseen_names,
         )
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out", target))
@@ -439,6 +443,7 @@ def unseen_rankers(
             target=target,
             relations=relations,
             particles=bool(meta.get("unseen_particles", False)),
+            names=bool(meta.get("unseen_names", False)),
         ).without_verb(v)
         for v in verbs
     }

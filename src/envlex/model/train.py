@@ -76,8 +76,7 @@ class TrainConfig:
 
     iterations: int = 300
     # "auto": the step of STEP_CANDIDATES whose top-ranked candidates are closest (Jaccard) to
-    # the demonstrations of held-out tuning texts, in a 2-fold split by text of the tuning
-    # split; a number: that step (the paper's rate 0.005/N on the sum: step = 0.005).
+    # held-out tuning texts' demonstrations (2 folds by text); a number: that step (paper: 0.005).
     step: float | str = "auto"
     folds: int = 2
     # "closest", "exact", "soft", "outcome" (build_instances) or "auto": GOLD_MODES' best
@@ -111,7 +110,8 @@ class TrainConfig:
     ranker_target: str = "closest"  # what the rankers' fits put first (ranker.TARGETS)
     ranker_particles: bool = True  # pt: verb particle × literal, main / unseen ranker
     ranker_unseen_particles: bool = False
-    ranker_names: bool = True  # nm: which of several alike objects, main ranker (docs/model.md)
+    ranker_names: bool = True  # nm: which of several alike objects, main / unseen ranker
+    ranker_unseen_names: bool = True
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
