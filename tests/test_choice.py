@@ -81,6 +81,26 @@ def test_kind_keys_count_each_pattern_as_often_as_it_occurs() -> None:
     assert util == pytest.approx([0.75, 0.75])  # J = 1/2 between them, 1 with themselves
 
 
+def test_with_k_hypotheses_only_the_best_scored_k_are_choices() -> None:
+    """An amalgam of two common literals agrees a little with everything and wins a flat
+    distribution; with the choices limited to the 2 best-scored forms it follows them, and
+    the expectation still counts every candidate."""
+    place = _scored("(On Kettle StoveFire_3) & (Near Robot StoveFire_3)", 1.0)
+    fill = _scored("(state Kettle Water) & (Near Robot Sink)", 0.98)
+    amalgam = _scored("(Near Robot StoveFire_3) & (state Kettle Water)", 0.7)
+    extra = [_scored(f"(Near Robot StoveFire_3) & (state Kettle Water) & (On Cup_{k} Sink)", 0.6)
+             for k in (1, 2, 3)]  # fmt: skip
+    ranked = [place, fill, amalgam, *extra]
+    assert by_expected_jaccard(ranked)[0].form == amalgam.form
+    two = by_expected_jaccard(ranked, hypotheses=2)
+    assert [c.form for c in two[:2]] == [place.form, fill.form]
+    util = expected_jaccard(ranked)
+    assert two[0].score == pytest.approx(util[0])  # the same expectation as without K
+    assert two[2].form == amalgam.form  # the rest follow, by expected Jaccard
+    assert by_expected_jaccard(ranked, hypotheses=len(ranked)) == by_expected_jaccard(ranked)
+    assert by_expected_jaccard(ranked, hypotheses=1)[0].form == place.form
+
+
 def test_ties_keep_the_score_order_and_short_lists_pass_through() -> None:
     a, b = _scored("(On Cup_1 Table_1)", 2.0), _scored("(In Cup_1 Sink_1)", 2.0)
     out = by_expected_jaccard([a, b])

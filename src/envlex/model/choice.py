@@ -86,15 +86,23 @@ def expected_jaccard(
 
 
 def by_expected_jaccard(
-    ranked: Sequence[Scored], temperature: float = 1.0, by_kind: bool = False
+    ranked: Sequence[Scored], temperature: float = 1.0, by_kind: bool = False, hypotheses: int = 0
 ) -> list[Scored]:
     """The candidates ordered by :func:`expected_jaccard`, best first, each with that as its
     score (ties by the scores' order, then by postcondition text, so the order is the same
-    in every run)."""
+    in every run). With ``hypotheses`` K > 0 only the K of highest score are choices, ordered
+    so, and the others follow them, ordered so too: every candidate is evidence, but a form
+    the ranker itself gives little mass, which agrees a little with many (an amalgam of
+    common literals), does not win a flat distribution."""
     if len(ranked) < 2:
         return list(ranked)
     util = expected_jaccard(ranked, temperature, by_kind)
-    order = sorted(range(len(ranked)), key=lambda i: (-util[i], rank_order(ranked[i])))
+    first = len(ranked) if hypotheses <= 0 else hypotheses
+    best = sorted(range(len(ranked)), key=lambda i: rank_order(ranked[i]))
+    top = set(best[:first])
+    order = sorted(
+        range(len(ranked)), key=lambda i: (i not in top, -util[i], rank_order(ranked[i]))
+    )
     return [replace(ranked[i], score=util[i]) for i in order]
 
 

@@ -28,6 +28,9 @@ class EnvlexParts:
     mbr_temperature: float = 1.0
     # for it: objects of one category count as the same object (the kettle on any burner)
     mbr_by_kind: bool = False
+    # for it: only the K candidates of highest score are choices (the others still count as
+    # evidence); 0: every candidate is one
+    mbr_hypotheses: int = 0
     # score taken off a back-off form per unit of missing relatedness (see BackoffEntries)
     backoff_penalty: float = 0.0
     # candidates that do what the clause's on/in words say (put X *in* Y: (In X Y)) first
@@ -68,10 +71,19 @@ class EnvlexParts:
         penalty = _number(cfg.pop("backoff_penalty", 0.0), "backoff_penalty", 0.0, True)
         temp = _number(cfg.pop("mbr_temperature", 1.0), "mbr_temperature", 0.0, False)
         least = _number(cfg.pop("synonym_min", 0.7), "synonym_min", 0.0, False)
+        k = cfg.pop("mbr_hypotheses", 0)
+        if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+            raise InputError("[envlex] mbr_hypotheses must be a whole number >= 0")
         bad = sorted(k for k, v in cfg.items() if not isinstance(v, bool))
         if bad:
             raise InputError(f"[envlex] {', '.join(bad)} must be true or false")
-        return cls(**cfg, backoff_penalty=penalty, mbr_temperature=temp, synonym_min=least)
+        return cls(
+            **cfg,
+            backoff_penalty=penalty,
+            mbr_temperature=temp,
+            synonym_min=least,
+            mbr_hypotheses=k,
+        )
 
 
 def _number(value: object, key: str, low: float, inclusive: bool) -> float:

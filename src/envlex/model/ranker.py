@@ -300,7 +300,8 @@ class Reranker:
     (:func:`envlex.model.choice.verb_named_first`). ``by_kind``: the expected Jaccard counts
     objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`).
     ``target_first``: after number agreement, those that change something about what the
-    on/in words name come first (:func:`envlex.model.choice.target_first`)."""
+    on/in words name come first (:func:`envlex.model.choice.target_first`). ``hypotheses``:
+    K > 0, only the K of highest score are the expected-Jaccard choice's choices."""
 
     ranker: SparseRanker
     mbr: bool = False
@@ -311,6 +312,7 @@ class Reranker:
     verb_objects: bool = False
     by_kind: bool = False
     target_first: bool = False
+    hypotheses: int = 0
 
     def __call__(
         self,
@@ -334,7 +336,9 @@ class Reranker:
             ]
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
-                ordered = by_expected_jaccard(ordered, self.temperature, self.by_kind)
+                ordered = by_expected_jaccard(
+                    ordered, self.temperature, self.by_kind, self.hypotheses
+                )
         if self.verb_objects:
             ordered = verb_named_first(ordered, clause, env, described or {})
         if self.hold_described:
