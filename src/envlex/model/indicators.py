@@ -263,8 +263,8 @@ def indicators(
 
 
 def _numbered(lit: Literal, described: set[str]) -> bool:
-    """Whether a literal names one of several objects of a kind that no description names
-    (``StoveFire_3`` for "put the kettle on the stove"): which one, the text leaves open."""
+    """Whether a literal names an object by its number within a kind that no description
+    names (``StoveFire_3`` for "put the kettle on the stove"): which one, the text leaves open."""
     return any(
         a != ROBOT and category_of(a) != a and category_of(a) not in described
         for a in lit.atom.args[:2]
