@@ -97,9 +97,9 @@ def by_expected_jaccard(
     if len(ranked) < 2:
         return list(ranked)
     util = expected_jaccard(ranked, temperature, by_kind)
-    first = len(ranked) if hypotheses <= 0 else hypotheses
-    best = sorted(range(len(ranked)), key=lambda i: rank_order(ranked[i]))
-    top = set(best[:first])
+    top = set(range(len(ranked)))
+    if 0 < hypotheses < len(ranked):
+        top = set(sorted(top, key=lambda i: rank_order(ranked[i]))[:hypotheses])
     order = sorted(
         range(len(ranked)), key=lambda i: (i not in top, -util[i], rank_order(ranked[i]))
     )
