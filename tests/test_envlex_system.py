@@ -42,6 +42,10 @@ def test_parts_from_config_refuse_unknown_keys_and_non_booleans() -> None:
     for bad in (-1, 2.5, True, "10"):
         with pytest.raises(InputError, match="mbr_hypotheses"):
             EnvlexParts.from_config({"mbr_hypotheses": bad})
+    assert EnvlexParts.from_config({"relative_ranking": 0.5}).relative_ranking == 0.5
+    for bad in (-0.1, True, "1", float("nan")):
+        with pytest.raises(InputError, match="relative_ranking"):
+            EnvlexParts.from_config({"relative_ranking": bad})
 
 
 def test_each_ablation_flips_one_part_and_is_a_row() -> None:

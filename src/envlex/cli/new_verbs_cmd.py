@@ -4,6 +4,10 @@ Every verb with at least 8 aligned clauses in the fit part is hidden in turn (it
 entries and every statistic keyed by it removed) and its development clauses are predicted
 from their recorded start environments; the same clauses with the verb known are the
 control. Reads no test text. See ``envlex.evaluation.new_verbs`` and docs/model.md.
+
+With ``--relatives``, no verb is hidden: each development clause of a verb listed in the
+relatives file is said with each of its relatives (verbs no training text uses: "snatch" for
+"grab") and compared with the verb as written (``envlex.evaluation.relatives``).
 """
 
 from __future__ import annotations
@@ -34,7 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=8,
         metavar="N",
-        help="hide verbs with at least N aligned clauses in the fit part (default: 8)",
+        help="hide verbs with at least N aligned clauses in the fit part (default: 8; not "
+        "with --relatives, which says every dev clause of a listed verb)",
     )
     p.add_argument("--planner", metavar="NAME", help="planner name (default: [planner] name)")
     p.add_argument(
@@ -62,6 +67,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the envlex system's sparse ranker orders the candidates (its indicators of the "
         "hidden verb set to 0; a hidden verb's candidates go to its unseen-verb ranker, fit "
         "again without that verb's clauses); with [envlex] mbr it chooses by expected Jaccard",
+    )
+    p.add_argument(
+        "--relatives",
+        nargs="?",
+        const="",
+        metavar="FILE",
+        help="hide no verb: say each development clause of a verb in FILE's [relatives] table "
+        "with each of its relatives instead (default FILE: data/verb_relatives.toml; a "
+        "relative some training text uses is skipped) and compare with the verb as written",
     )
     p.add_argument(
         "--corpus", metavar="DIR", help="VEIL-500 directory (default: found automatically)"
@@ -94,6 +108,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--backoff-penalty must be a number >= 0, not {args.backoff_penalty}")
     if args.min_clauses < 1:
         raise InputError(f"--min-clauses must be at least 1, not {args.min_clauses}")
+    relatives = None
+    if args.relatives is not None:
+        from envlex.evaluation.relatives import RELATIVES_FILE, read_relatives
+
+        relatives = read_relatives(args.relatives or RELATIVES_FILE)
     jobs = default_jobs() if args.jobs is None else args.jobs
     if jobs < 1:
         raise InputError(f"--jobs must be at least 1, not {jobs}")
@@ -109,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
         backoff_penalty=args.backoff_penalty,
         jobs=jobs,
         ranker=args.ranker,
+        relatives=relatives,
     )
     if args.json:
         print(json.dumps(report.to_json(), indent=2, sort_keys=True))
@@ -118,9 +138,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def format_report(data: dict[str, Any]) -> str:
-    """The per-verb table and the overall line, as text."""
+    """The per-verb table and the overall line, as text (the relatives report's rows are
+    ``relative/verb``, its first side the relative's)."""
+    meta = data["meta"]
+    relatives = meta.get("protocol") == "relatives"
+    side = "relative" if relatives else "hidden"
+    first = "relative/verb" if relatives else "verb"
+    w = max([len(first), len("overall"), *map(len, data["per_verb"])])
     head = (
-        f"{'verb':<10} {'clauses':>7}  {'mapped':>6} {'exact':>5} {'END':>5}"
+        f"{first:<{w}} {'clauses':>7}  {'mapped':>6} {'exact':>5} {'END':>5}"
         f"   {'known: mapped':>13} {'exact':>5} {'END':>5}"
     )
     lines = [head, "-" * len(head)]
@@ -128,8 +154,8 @@ def format_report(data: dict[str, Any]) -> str:
     def row(name: str, f: dict[str, Any]) -> str:
         h, k = f["hidden"], f["known"]
         return (
-            f"{name:<10} {f['clauses']:>7}  {h['mapped']:>6.2f} {h['exact']:>5.2f} {h['end']:>5.2f}"
-            f"   {k['mapped']:>13.2f} {k['exact']:>5.2f} {k['end']:>5.2f}"
+            f"{name:<{w}} {f['clauses']:>7}  {h['mapped']:>6.2f} {h['exact']:>5.2f}"
+            f" {h['end']:>5.2f}   {k['mapped']:>13.2f} {k['exact']:>5.2f} {k['end']:>5.2f}"
         )
 
     for verb, f in data["per_verb"].items():
@@ -138,16 +164,22 @@ def format_report(data: dict[str, Any]) -> str:
     lines.append("-" * len(head))
     overall = data["overall"]
     lines.append(row("overall", overall))
-    meta = data["meta"]
     lines.append("")
     lines.append(
-        f"hidden END / known END = {overall['end_ratio']:.2f}; sources with the verb hidden: "
+        f"{side} END / known END = {overall['end_ratio']:.2f}; chosen with the {side} verb from: "
         + ", ".join(f"{k} {v}" for k, v in overall["hidden"]["sources"].items())
     )
+    if relatives:
+        what = f"{meta['relatives']} relatives of verbs in the file"
+        if meta["skipped_relatives"]:
+            what += f" ({', '.join(meta['skipped_relatives'])} skipped: a training text uses it)"
+        if meta["without_the_verb_in_text"]:
+            what += f"; {meta['without_the_verb_in_text']} clauses left out (verb not in text)"
+    else:
+        what = f"verbs with >= {meta['min_clauses']} aligned fit clauses: {len(data['per_verb'])}"
     lines.append(
         f"dev split: {meta['fit_texts']} fit, {meta['dev_texts']} dev texts (training texts "
-        f"only); verbs with >= {meta['min_clauses']} aligned fit clauses: "
-        f"{len(data['per_verb'])}"
+        f"only); {what}"
         + (
             f" ({', '.join(meta['verbs_without_dev_clauses'])} without dev clauses)"
             if meta["verbs_without_dev_clauses"]

@@ -264,33 +264,23 @@ def run_protocol(
     backoff: bool = False,
     backoff_penalty: float = 0.0,
     jobs: int = 1,
-    ranker: SparseRanker | None = None,
+    rerank: Reranker | None = None,
     unseen: Mapping[str, SparseRanker] | None = None,
-    mbr: bool = False,
-    mbr_temperature: float = 1.0,
-    relation_first: bool = False,
-    number_agreement: bool = False,
-    hold_described: bool = False,
     synonyms: float | None = None,
-    by_kind: bool = False,
 ) -> NewVerbReport:
     """Predict every case with its verb hidden and known (``progress(results, n)`` wraps the
     results as they come).
 
     ``backoff``: the hidden verb also gets the entries of its nearest known verbs (the envlex
     system's verb back-off, :class:`~envlex.semantics.backoff.VerbBackoff` over the lexicon
-    without it). ``ranker``: candidates are ordered by the envlex system's sparse ranker, with
-    every indicator naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) on the
-    hidden side, whose unseen-verb ranker is ``unseen[verb]`` when given (one fit without the
-    verb's clauses, :func:`unseen_rankers`); ``mbr``: it chooses by expected Jaccard at
-    ``mbr_temperature`` (:class:`~envlex.model.ranker.Reranker`; ``by_kind``: objects of one
-    category interchangeable), ``relation_first`` puts the forms that do what the on/in words
-    say first, and ``number_agreement`` those with more objects of a described kind than the
-    text names last (``hold_described``: also those that end holding what it does not name).
-    ``synonyms``: the hidden verb is read as its known WordNet synonym of at least that score,
-    if any (:class:`~envlex.semantics.synonyms.SynonymReading`). ``jobs > 1`` shares the
-    cases among that many forked processes; the report is the same as with one (cases are
-    independent: the lexicon does not grow here)."""
+    without it). ``rerank``: candidates are ordered by the envlex system's sparse ranker and
+    choice (:class:`~envlex.model.ranker.Reranker`), on the hidden side with every indicator
+    naming the hidden verb set to 0 (:meth:`SparseRanker.without_verb`) and the unseen-verb
+    ranker ``unseen[verb]`` when given (one fit without the verb's clauses,
+    :func:`unseen_rankers`). ``synonyms``: the hidden verb is read as its known WordNet
+    synonym of at least that score, if any (:class:`~envlex.semantics.synonyms.SynonymReading`).
+    ``jobs > 1`` shares the cases among that many forked processes; the report is the same
+    as with one (cases are independent: the lexicon does not grow here)."""
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
     from envlex.semantics.synonyms import SynonymReading
 
@@ -303,18 +293,16 @@ def run_protocol(
         else comp
         for v, (lex, _) in hidden.items()
     }
-    if ranker is not None:
+    if rerank is not None:
+        proto = rerank
 
-        def hiding(v: str) -> SparseRanker:
-            out = ranker.without_verb(v)
-            return replace(out, unseen=unseen[v]) if unseen is not None else out
+        def hiding(v: str) -> Reranker:
+            out = proto.ranker.without_verb(v)
+            out = replace(out, unseen=unseen[v]) if unseen is not None else out
+            return replace(proto, ranker=out)
 
-        t, rf, na, hd = mbr_temperature, relation_first, number_agreement, hold_described
-        comps = {
-            v: replace(c, rerank=Reranker(hiding(v), mbr, t, rf, na, hd, by_kind=by_kind))
-            for v, c in comps.items()
-        }
-        comp = replace(comp, rerank=Reranker(ranker, mbr, t, rf, na, hd, by_kind=by_kind))
+        comps = {v: replace(c, rerank=hiding(v)) for v, c in comps.items()}
+        comp = replace(comp, rerank=proto)
     report = NewVerbReport(tuple(verbs))
     readings = (
         {v: SynonymReading(lex, synonyms) for v, (lex, _) in hidden.items()}
@@ -380,38 +368,23 @@ def new_verb_report(
     hold_described: bool = False,
     synonyms: float | None = None,
     by_kind: bool = False,
+    relative_ranking: float = 0.0,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
     ``mbr``, ``relation_first`` and ``number_agreement``: with ``ranker``, the envlex
     system's choice; ``compounds``: its reading of "the bag of chips" as one description."""
-    from envlex.errors import InputError
-    from envlex.model.dev import dev_split as split_of
-    from envlex.model.dev import load_or_train_dev
-
     mbr = mbr and ranker  # the choice goes with the sparse ranker
     relation_first = relation_first and ranker
     number_agreement = number_agreement and ranker
     hold_described = hold_described and ranker
     compounds = compounds and ranker  # an envlex part: with its ranker only
-    seed = int(config.get("seed", 13))
-    fit, dev, _ = split_of(corpus.train_ids, seed)
-    if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
-        raise InputError("the development split overlaps the test ids")
-    if not ranker:  # the paper's model needs no sparse ranker: not trained for it (faster)
-        config = {**config, "model": {**(config.get("model") or {}), "ranker": False}}
-    model, grounder, dev = load_or_train_dev(corpus, config, comp_factory, cache_dir, progress)
-    comp = comp_factory(grounder)
-    cfg = InferenceConfig.from_config(config.get("model"))
+    d = dev_setup(corpus, config, comp_factory, cache_dir, progress, ranker, variant_weights)
+    model, comp, cfg, seed, fit, dev, weights = d
     fit_examples = corpus.examples(fit)
     verbs = protocol_verbs(fit_examples, min_clauses)
     cases = verb_cases(corpus.examples(dev), verbs, cfg.recent)
     if compounds:
-        cases = [_compounded(c) for c in cases]
-    weights = model.weights if variant_weights == "full" else model.weights_no_env
-    if ranker and model.ranker is None:
-        raise InputError("the dev model has no sparse ranker (retrain it)")
-    if ranker and model.ranker is not None:  # as make_envlex_system searches for a new verb
-        cfg = replace(cfg, search_expand=model.ranker.search_expand)
+        cases = [compounded(c) for c in cases]
     unseen = None
     if ranker and model.ranker is not None and model.ranker.unseen is not None:
         unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)
@@ -424,19 +397,24 @@ def new_verb_report(
         comp,
         cfg,
         fit_examples,
-        _bar if progress and sys.stderr.isatty() else None,
+        bar if progress and sys.stderr.isatty() else None,
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         jobs=jobs,
-        ranker=model.ranker if ranker else None,
+        rerank=Reranker(
+            model.ranker,
+            mbr,
+            mbr_temperature,
+            relation_first,
+            number_agreement,
+            hold_described,
+            by_kind=by_kind,
+            relatives=relative_ranking,
+        )
+        if ranker and model.ranker is not None
+        else None,
         unseen=unseen,
-        mbr=mbr,
-        mbr_temperature=mbr_temperature,
-        relation_first=relation_first,
-        number_agreement=number_agreement,
-        hold_described=hold_described,
         synonyms=synonyms,
-        by_kind=by_kind,
     )
     report.meta.update(
         seed=seed,
@@ -450,6 +428,7 @@ def new_verb_report(
         mbr=mbr,
         mbr_temperature=mbr_temperature if mbr else None,
         mbr_by_kind=by_kind if mbr else None,
+        relative_ranking=relative_ranking if ranker else None,
         relation_first=relation_first,
         number_agreement=number_agreement,
         hold_described=hold_described,
@@ -461,7 +440,40 @@ def new_verb_report(
     return report
 
 
-def _compounded(case: VerbCase) -> VerbCase:
+def dev_setup(
+    corpus: Any,
+    config: dict[str, Any],
+    comp_factory: Callable[[Any], Components],
+    cache_dir: str | None,
+    progress: bool,
+    ranker: bool,
+    variant_weights: str = "full",
+) -> tuple[Any, Components, InferenceConfig, int, Any, Any, Any]:
+    """The dev model (trained or read from the model cache) and what predicting with it
+    needs: ``(model, components, inference config, seed, fit ids, dev ids, weights)``; with
+    ``ranker``, the search a new verb gets is the sparse ranker's (as the envlex system's)."""
+    from envlex.errors import InputError
+    from envlex.model.dev import dev_split as split_of
+    from envlex.model.dev import load_or_train_dev
+
+    seed = int(config.get("seed", 13))
+    fit, dev, _ = split_of(corpus.train_ids, seed)
+    if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
+        raise InputError("the development split overlaps the test ids")
+    if not ranker:  # the paper's model needs no sparse ranker: not trained for it (faster)
+        config = {**config, "model": {**(config.get("model") or {}), "ranker": False}}
+    model, grounder, dev = load_or_train_dev(corpus, config, comp_factory, cache_dir, progress)
+    cfg = InferenceConfig.from_config(config.get("model"))
+    weights = model.weights if variant_weights == "full" else model.weights_no_env
+    if ranker and model.ranker is None:
+        raise InputError("the dev model has no sparse ranker (retrain it)")
+    if ranker and model.ranker is not None:  # as make_envlex_system searches for a new verb
+        cfg = replace(cfg, search_expand=model.ranker.search_expand)
+    return model, comp_factory(grounder), cfg, seed, fit, dev, weights
+
+
+def compounded(case: VerbCase) -> VerbCase:
+    """``case`` with "the bag of chips" read as one description (the envlex part)."""
     prev = case.prev_clause
     return replace(
         case,
@@ -470,7 +482,8 @@ def _compounded(case: VerbCase) -> VerbCase:
     )
 
 
-def _bar(items: Iterable[Any], total: int) -> Iterable[Any]:
+def bar(items: Iterable[Any], total: int, desc: str = "new-verb clauses") -> Iterable[Any]:
+    """A progress bar on standard error over ``total`` predictions."""
     from tqdm import tqdm
 
-    return tqdm(items, total=total, desc="new-verb clauses", unit="clause", file=sys.stderr)
+    return tqdm(items, total=total, desc=desc, unit="clause", file=sys.stderr)

@@ -56,6 +56,9 @@ class EnvlexParts:
     # ("nuke" as "microwave"; semantics/synonyms.py)
     synonyms: bool = False
     synonym_min: float = 0.7
+    # β > 0: a new verb's candidates also score what the main ranker learned of its nearest
+    # known WordNet relatives, β times (model/ranker.py, Reranker.relative_scores)
+    relative_ranking: float = 0.0
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> EnvlexParts:
@@ -71,6 +74,7 @@ class EnvlexParts:
         penalty = _number(cfg.pop("backoff_penalty", 0.0), "backoff_penalty", 0.0, True)
         temp = _number(cfg.pop("mbr_temperature", 1.0), "mbr_temperature", 0.0, False)
         least = _number(cfg.pop("synonym_min", 0.7), "synonym_min", 0.0, False)
+        beta = _number(cfg.pop("relative_ranking", 0.0), "relative_ranking", 0.0, True)
         k = cfg.pop("mbr_hypotheses", 0)
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
             raise InputError("[envlex] mbr_hypotheses must be a whole number >= 0")
@@ -83,6 +87,7 @@ class EnvlexParts:
             mbr_temperature=temp,
             synonym_min=least,
             mbr_hypotheses=k,
+            relative_ranking=beta,
         )
 
 

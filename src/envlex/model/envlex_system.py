@@ -232,6 +232,7 @@ def make_envlex_system(
             chosen.mbr_by_kind,
             chosen.relation_target,
             chosen.mbr_hypotheses,
+            chosen.relative_ranking,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from envlex.language.verbs import VerbRelatedness, clause_particles
 from envlex.model.choice import (
     by_expected_jaccard,
     held_described,
@@ -45,6 +46,9 @@ from envlex.model.scored import Scored, rank_order
 from envlex.semantics.logical_form import LogicalForm
 from envlex.world.environment import Environment
 from envlex.world.instruction import Clause
+
+#: How many of a new verb's nearest known verbs :meth:`Reranker.relative_scores` reads.
+RELATIVES = 3
 
 #: What :func:`fit` puts first: the closest candidates, all ∝ Jaccard² ("soft"), or the
 #: candidates of best F2 with the demonstration ("f2": recall counts four times precision).
@@ -126,6 +130,12 @@ class SparseRanker:
         # by the postcondition's text, not by rounding
         ks = [k for k in map(idx.get, names) if k is not None]
         return float(feats @ self.dense) + math.fsum(float(self.sparse[k]) for k in ks)
+
+    def verb_part(self, names: Iterable[str], verb: str) -> float:
+        """Σ θ over the indicators ``names`` that name ``verb`` as the clause's verb."""
+        idx = self.index
+        ks = [idx[n] for n in names if n in idx and _names_verb(n, verb)]
+        return math.fsum(float(self.sparse[k]) for k in ks)
 
     def without_verb(self, verb: str) -> SparseRanker:
         """The ranker with every indicator that names ``verb`` as a verb set to 0 (for a
@@ -301,7 +311,9 @@ class Reranker:
     objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`).
     ``target_first``: after number agreement, those that change something about what the
     on/in words name come first (:func:`envlex.model.choice.target_first`). ``hypotheses``:
-    K > 0, only the K of highest score are the expected-Jaccard choice's choices."""
+    K > 0, only the K of highest score are the expected-Jaccard choice's choices.
+    ``relatives``: β > 0, a new verb's candidates also score what the main ranker learned of
+    its WordNet relatives among the verbs it knows (:meth:`relative_scores`), β times."""
 
     ranker: SparseRanker
     mbr: bool = False
@@ -313,6 +325,29 @@ class Reranker:
     by_kind: bool = False
     target_first: bool = False
     hypotheses: int = 0
+    relatives: float = 0.0
+
+    @cached_property
+    def relatedness(self) -> VerbRelatedness:
+        """WordNet relatedness to the verbs the main ranker knows (built at first use)."""
+        return VerbRelatedness(sorted(self.ranker.verbs))
+
+    def relative_scores(
+        self, ctx: RankContext, clause: Clause, ranked: Sequence[Scored]
+    ) -> list[float]:
+        """For each candidate of a new verb's clause: Σ over its ``RELATIVES`` nearest known
+        verbs r of relatedness(r) × the weights of the main ranker's indicators that name r
+        (``va|r|...``: what r does), as if the clause had said r. The candidates stay the
+        search's, which the unseen-verb ranker was fit on; only what the relatives' clauses
+        taught is borrowed (their entries are not: verb back-off)."""
+        near = self.relatedness.nearest(clause.verb, clause_particles(clause), RELATIVES)
+        out = [0.0] * len(ranked)
+        for rel in near:
+            as_r = replace(ctx, verb=rel.verb)
+            for i, c in enumerate(ranked):
+                names = indicators(as_r, c.form, c.source, self.ranker.skipped)
+                out[i] += rel.score * self.ranker.verb_part(names, rel.verb)
+        return out
 
     def __call__(
         self,
@@ -334,6 +369,12 @@ class Reranker:
             rescored = [
                 replace(c, score=ranker.score(ctx, c.form, c.source, c.feats)) for c in ranked
             ]
+            if ranker is self.ranker.unseen and self.relatives > 0:
+                extra = self.relative_scores(ctx, clause, rescored)
+                rescored = [
+                    replace(c, score=c.score + self.relatives * x)
+                    for c, x in zip(rescored, extra, strict=True)
+                ]
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
                 ordered = by_expected_jaccard(

@@ -9,14 +9,17 @@ read from the result cache (:mod:`envlex.evaluation.result_cache`).
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from envlex.config import cache_dir
 from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
+from envlex.evaluation.relatives import relative_report
 from envlex.evaluation.result_cache import ResultCache, result_key, run_context
 from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.inference import Components
 from envlex.pipeline.core import Pipeline
+from envlex.protocols import Grounder
 from envlex.world.corpus_check import corpus_digest
 from envlex.world.veil import Corpus
 
@@ -34,10 +37,14 @@ def new_verbs(
     backoff_penalty: float | None = None,
     jobs: int = 1,
     ranker: bool = False,
+    relatives: Mapping[str, Sequence[str]] | None = None,
 ) -> NewVerbReport:
     """The new-verb report of the dev model (trained or read from the model cache);
     ``backoff_penalty`` defaults to ``[envlex] backoff_penalty``. ``cache`` false retrains the
-    dev model and computes the report even when the result cache has it."""
+    dev model and computes the report even when the result cache has it. With ``relatives``
+    (``{verb: relatives}``, :func:`~envlex.evaluation.relatives.read_relatives`) no verb is
+    hidden: its clauses are said with each relative instead
+    (:mod:`envlex.evaluation.relatives`)."""
     pipe = Pipeline.from_config(config, planner=planner)
     parts = EnvlexParts.from_config(pipe.config.get("envlex"))
     if backoff_penalty is None:
@@ -56,16 +63,47 @@ def new_verbs(
         mbr=mbr,
         mbr_temperature=parts.mbr_temperature if mbr else None,
         synonyms=synonyms,
+        relatives=sorted((v, list(r)) for v, r in relatives.items()) if relatives else None,
     )
     found = results.get(key)
     if isinstance(found, NewVerbReport):
         found.meta["reused"] = True  # its seconds are those of the run that computed it
         return found
     start = time.perf_counter()
+
+    def factory(grounder: Grounder) -> Components:
+        return Components(grounder, pipe.planner, pipe.simulator, planning=pipe.planning)
+
+    if relatives:
+        report = relative_report(
+            corpus,
+            pipe.config,
+            factory,
+            relatives,
+            cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
+            variant_weights=variant,
+            progress=progress,
+            jobs=jobs,
+            ranker=ranker,
+            mbr=mbr,
+            mbr_temperature=parts.mbr_temperature,
+            relation_first=parts.relation_first,
+            number_agreement=parts.number_agreement,
+            hold_described=parts.hold_described,
+            by_kind=parts.mbr_by_kind,
+            relative_ranking=parts.relative_ranking,
+            compounds=parts.compounds,
+            synonyms=synonyms,
+            backoff=backoff,
+            backoff_penalty=backoff_penalty,
+        )
+        report.meta["seconds"] = round(time.perf_counter() - start, 1)
+        results.put(key, report)
+        return report
     report = new_verb_report(
         corpus,
         pipe.config,
-        lambda g: Components(g, pipe.planner, pipe.simulator, planning=pipe.planning),
+        factory,
         cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
         min_clauses=min_clauses,
         variant_weights=variant,
@@ -82,6 +120,7 @@ def new_verbs(
         hold_described=parts.hold_described,
         synonyms=synonyms,
         by_kind=parts.mbr_by_kind,
+        relative_ranking=parts.relative_ranking,
     )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
