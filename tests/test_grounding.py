@@ -289,6 +289,33 @@ def test_fit_learns_burner_from_alignments_and_is_deterministic(tmp_path: Path) 
     assert only.best(D("burner"), env) is None
 
 
+def test_weights_tuned_on_the_objects_the_argument_mapping_names(tmp_path: Path) -> None:
+    """With ``gold="mapped"`` only arguments whose corpus mapping names a touched object are
+    tuned on, and only those objects count as right: "counter" of "put mug on counter" is
+    then right at the counter, not at the mug the segment also touches."""
+    from envlex.language.grounding import grounding_gold
+
+    root = write_corpus(tmp_path / "veil")
+    path = root / "examples" / "3.clauses"
+    both = "mapping: (mug,Mug_1) (counter,Counter_1)"
+    path.write_text(path.read_text().replace("mapping: ", both))
+    corpus = load_corpus(root)
+    train = corpus.examples(corpus.train_ids)
+    touched = GroundingTrainer(train, seed=3)
+    named = GroundingTrainer(train, seed=3, gold="mapped")
+    assert len(touched.table) > len(named.table) == 2  # the mug and the counter of text 3
+    assert named.table.gold.sum(axis=1).tolist() == [1, 1]  # one named object each
+    assert touched.table.gold.sum() > named.table.gold.sum()
+    g = Grounder.fit(train, seed=3, gold="mapped")
+    assert g.to_json() == Grounder.fit(train, seed=3, gold="mapped").to_json()
+    with pytest.raises(InputError, match="grounding gold"):
+        GroundingTrainer(train, gold="named")
+    assert grounding_gold({}) == "touched"
+    assert grounding_gold({"model": {"grounding_gold": "mapped"}}) == "mapped"
+    with pytest.raises(InputError, match="grounding_gold"):
+        grounding_gold({"model": {"grounding_gold": "all"}})
+
+
 def test_bad_sources_and_json_are_input_errors() -> None:
     g = Grounder.untrained()
     with pytest.raises(InputError):

@@ -103,6 +103,28 @@ def test_a_verb_names_the_objects_whose_name_ends_in_it() -> None:
     assert verb_named("dry", dry) == set()  # a place only, not the ginger ale
 
 
+def test_a_verb_names_the_place_whose_noun_wordnet_derives_from_it() -> None:
+    """*Nuke* and *zap* share microwave.v.01 with "microwave", whose noun is the oven;
+    *refrigerate* gives *refrigerator*, below which is *fridge*. *Lug* gives *luggage*, but
+    the bags below it are not where one lugs a thing."""
+    from envlex.language.verbs import place_words
+
+    env = home()
+    assert verb_named("nuke", env) == {"Microwave"} and verb_named("zap", env) == {"Microwave"}
+    kitchen = Environment.make(
+        [
+            ObjectInfo("Fridge", frozenset({"IsPlaceableIn"})),
+            ObjectInfo("Bag_1", frozenset({"IsPlaceableIn"})),
+        ],
+        [],
+    )
+    assert verb_named("refrigerate", kitchen) == {"Fridge"}
+    assert "bag" not in place_words("lug") and verb_named("lug", kitchen) == set()
+    assert place_words("put") & {"counter", "bin", "microwave", "fridge", "table"} == set()
+    # "atomize", nuke's first sense, derives no place; "nuke" stays one of its own words
+    assert "nuke" in place_words("nuke")
+
+
 def test_the_widened_search_refers_to_the_object_the_verb_names() -> None:
     class Best:
         def best(self, d: Description, env: Environment, ctx: object = None) -> str | None:

@@ -47,6 +47,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--save", metavar="FILE", help="also write the fitted full grounder as JSON to FILE"
     )
+    p.add_argument(
+        "--gold",
+        choices=("touched", "mapped"),
+        default="touched",
+        help="what the weights are tuned to rank first on the training arguments: any object "
+        "the demonstrated segment touches, or only those the corpus arg mapping also names "
+        "([model] grounding_gold; default touched)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
     p.set_defaults(func=run)
 
@@ -55,7 +63,12 @@ def run(args: argparse.Namespace) -> int:
     """Run the evaluation and print the figures."""
     quiet = args.quiet or not sys.stderr.isatty()
     res, full = evaluate(
-        args.corpus, seed=args.seed, model=args.model, iterations=args.iterations, quiet=quiet
+        args.corpus,
+        seed=args.seed,
+        model=args.model,
+        iterations=args.iterations,
+        quiet=quiet,
+        gold=args.gold,
     )
     if args.save:
         try:
@@ -73,6 +86,9 @@ def run(args: argparse.Namespace) -> int:
     m = res["mapped_gold"]
     print(f"arguments whose corpus arg mapping names a touched object: {m['arguments']}")
     print(f"  top1 {m['top1']:.3f}  top3 {m['top3']:.3f}")
+    print(f"training arguments (cross-fitted features; weights tuned on gold {res['gold']!r}):")
+    for g, t in res["training_folds"].items():
+        print(f"  {g:<8} {t['arguments']:>5} arguments  top1 {t['top1']:.3f}  top3 {t['top3']:.3f}")
     print("ablation           re-tuned top1/top3   fixed-weights top1/top3")
     for k, v in res["ablation"].items():
         f = res["ablation_fixed_weights"][k]

@@ -18,7 +18,7 @@ from typing import Any
 from envlex.evaluation import baselines as b
 from envlex.evaluation.rows import ENVLEX_ROWS, MODEL_VARIANTS, Row
 from envlex.evaluation.runner import EvalText
-from envlex.language.grounding import Grounder, GroundingContext
+from envlex.language.grounding import Grounder, GroundingContext, grounding_gold
 from envlex.language.lexical import verb_key
 from envlex.language.parse import clauses_for
 from envlex.model.candidate_memo import CandidateMemo
@@ -129,7 +129,7 @@ class CorpusSetup:
     @cached_property
     def grounder(self) -> Grounder:
         start = time.perf_counter()
-        g = Grounder.fit(self.fit_examples, seed=self.seed)
+        g = Grounder.fit(self.fit_examples, seed=self.seed, gold=grounding_gold(self.config))
         self.timings["fit_grounder"] = round(time.perf_counter() - start, 2)
         return g
 

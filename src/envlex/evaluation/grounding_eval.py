@@ -39,8 +39,10 @@ def evaluate(
     model: str = "ibm1",
     iterations: int = 10,
     quiet: bool = True,
+    gold: str = "touched",
 ) -> tuple[dict[str, Any], Grounder]:
-    """The ground-eval figures and the fitted full grounder."""
+    """The ground-eval figures and the fitted full grounder (its weights tuned against the
+    ``gold`` objects of the training arguments, :data:`~envlex.language.grounding.GOLDS`)."""
     if iterations < 1:
         raise InputError("--iterations must be at least 1")
 
@@ -51,7 +53,7 @@ def evaluate(
     corpus = load_corpus(corpus_dir)
     say(f"fitting on {len(corpus.train_ids)} training texts")
     trainer = GroundingTrainer(
-        corpus.examples(corpus.train_ids), seed=seed, model=model, iterations=iterations
+        corpus.examples(corpus.train_ids), seed=seed, model=model, iterations=iterations, gold=gold
     )
     full = trainer.grounder()
     items = grounding_items(corpus.examples(corpus.test_ids))
@@ -79,6 +81,11 @@ def evaluate(
         alone[s].pop("arguments")
     out["alone"] = alone
     out["mapped_gold"] = mapped_table.scores(_weights(full)).to_json()
+    # the training arguments (features cross-fitted by fold, the weights fit on all of them):
+    # what the choice of gold is made on
+    w = _weights(full)
+    out["training_folds"] = {g: t.scores(w).to_json() for g, t in trainer.tables.items()}
+    out["gold"] = gold
     out["test_texts"] = len(corpus.test_ids)
     out["train_texts"] = len(corpus.train_ids)
     out["weights"] = {k: v for k, v in full.weights.items()}

@@ -41,6 +41,7 @@ from envlex.language.alignment import (
     touched_objects,
     train_alignment,
 )
+from envlex.language.grounding_context import GroundingContext
 from envlex.language.name_match import (
     DescWords,
     category_score,
@@ -51,8 +52,7 @@ from envlex.language.name_match import (
     wordnet_score,
     wordnet_similarity,
 )
-from envlex.world.action import Action
-from envlex.world.environment import ROBOT, Environment, category_of
+from envlex.world.environment import Environment, category_of
 from envlex.world.instruction import Description
 from envlex.world.veil import Example
 
@@ -95,34 +95,16 @@ DEFAULT_WEIGHTS: Mapping[str, float] = {
 
 #: A score below this counts as "no evidence" (``best`` returns ``None``).
 EPSILON = 1e-6
-
+#: Weights tried by the coordinate ascent, and the folds of the cross-fitted features.
 _GRID = tuple(round(0.05 * i, 2) for i in range(21))
 _FOLDS = 5
 
 
-# --------------------------------------------------------------------------- context
-
-
-@dataclass(frozen=True)
-class GroundingContext:
-    """What grounding knows of the past: objects touched by actions so far, oldest first.
-
-    One entry per action object occurrence (``grasp Cup; keep Cup On Table`` gives
-    ``("Cup", "Cup", "Table")``).
-    """
-
-    recent: tuple[str, ...] = ()
-
-    @classmethod
-    def from_actions(cls, actions: Iterable[Action]) -> GroundingContext:
-        """The context after ``actions`` (the Robot left out)."""
-        return cls(tuple(o for a in actions for o in a.objects if o != ROBOT))
-
-    @cached_property
-    def recency(self) -> Mapping[str, float]:
-        """``(last position + 1) / len(recent)`` for each object in ``recent``: 1 for the latest."""
-        n = len(self.recent)
-        return {o: (i + 1) / n for i, o in enumerate(self.recent)}
+#: What the weights are tuned to rank first (:class:`GroundingTrainer`): any object the
+#: argument's demonstrated segment touches ("counter" in "put the mug on the counter" is
+#: then right when it grounds to the mug), or only those the corpus's argument mapping also
+#: names, over the arguments that have one.
+GOLDS: tuple[str, ...] = ("touched", "mapped")
 
 
 # --------------------------------------------------------------------------- the grounder
@@ -160,12 +142,15 @@ class Grounder:
         sources: Iterable[str] | None = None,
         model: str = "ibm1",
         iterations: int = 10,
+        gold: str = "touched",
     ) -> Grounder:
-        """Fit on training examples: alignments on all of them, weights by cross-validation."""
+        """Fit on training examples: alignments on all of them, weights by cross-validation
+        against the ``gold`` objects of each argument (:data:`GOLDS`)."""
         srcs = _check_sources(sources)
-        return GroundingTrainer(examples, seed=seed, model=model, iterations=iterations).grounder(
-            srcs
+        trainer = GroundingTrainer(
+            examples, seed=seed, model=model, iterations=iterations, gold=gold
         )
+        return trainer.grounder(srcs)
 
     @classmethod
     def untrained(
@@ -292,6 +277,15 @@ class Grounder:
             )
         except (KeyError, AttributeError, TypeError, ValueError) as exc:
             raise InputError(f"malformed grounder: {exc}") from None
+
+
+def grounding_gold(config: Mapping[str, Any] | None) -> str:
+    """The ``[model] grounding_gold`` of a configuration (:data:`GOLDS`; default
+    ``touched``), checked."""
+    gold = ((config or {}).get("model") or {}).get("grounding_gold", "touched")
+    if gold not in GOLDS:
+        raise InputError(f"[model] grounding_gold must be one of {', '.join(GOLDS)}, not {gold!r}")
+    return str(gold)
 
 
 def _check_sources(sources: Iterable[str] | None) -> frozenset[str]:
@@ -456,7 +450,10 @@ class GroundingTrainer:
         seed: int = 13,
         model: str = "ibm1",
         iterations: int = 10,
+        gold: str = "touched",
     ) -> None:
+        if gold not in GOLDS:
+            raise InputError(f"grounding gold must be one of {', '.join(GOLDS)}, not {gold!r}")
         self.seed = seed
         self.examples = list(examples)
         self.alignment = train_alignment(
@@ -465,16 +462,21 @@ class GroundingTrainer:
         ids = sorted({ex.id for ex in self.examples})
         random.Random(seed).shuffle(ids)
         fold_of = {i: k % _FOLDS for k, i in enumerate(ids)}
-        feats: list[np.ndarray] = []
-        golds: list[np.ndarray] = []
+        feats: dict[str, list[np.ndarray]] = {g: [] for g in GOLDS}
+        golds: dict[str, list[np.ndarray]] = {g: [] for g in GOLDS}
         for k in range(_FOLDS if len(ids) > 1 else 1):
             held = [ex for ex in self.examples if fold_of[ex.id] == k]
             rest = [ex for ex in self.examples if fold_of[ex.id] != k] if len(ids) > 1 else held
             fold_al = train_alignment(alignment_pairs(rest), model=model, iterations=iterations)
-            t = item_table(Grounder({}, fold_al, seed=seed), grounding_items(held))
-            feats += [t.x[i, t.valid[i]] for i in range(len(t))]
-            golds += [t.gold[i, t.valid[i]] for i in range(len(t))]
-        self.table = FeatureTable(feats, golds)
+            items = grounding_items(held)
+            for g in GOLDS:
+                t = item_table(Grounder({}, fold_al, seed=seed), items, g)
+                rows = [i for i in range(len(t)) if g == "touched" or t.gold[i].any()]
+                feats[g] += [t.x[i, t.valid[i]] for i in rows]
+                golds[g] += [t.gold[i, t.valid[i]] for i in rows]
+        #: the cross-fitted features of the training arguments, per gold (:data:`GOLDS`)
+        self.tables = {g: FeatureTable(feats[g], golds[g]) for g in GOLDS}
+        self.table = self.tables[gold]
 
     def grounder(self, sources: Iterable[str] | None = None) -> Grounder:
         """A grounder using ``sources`` only, with weights tuned for that subset."""

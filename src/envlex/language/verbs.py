@@ -314,6 +314,43 @@ class VerbRelatedness:
         return out
 
 
+#: How many of a verb's WordNet senses :func:`place_words` reads (most frequent first:
+#: *nuke* means "cook in a microwave oven" third, after two senses of bombing).
+PLACE_SENSES = 4
+
+
+#: Leading letters a derived noun shares with the verb itself for its hyponyms to count
+#: ("refrigerat-": the fridge is a refrigerator; "lug" and "luggage" share three).
+PLACE_STEM = 5
+
+
+@lru_cache(maxsize=4096)
+def place_words(verb: str) -> frozenset[str]:
+    """The words of the places a verb names: the verb itself ("bin the chips") and the
+    artifact nouns WordNet derives from a lemma of one of its first :data:`PLACE_SENSES`
+    physical senses, with their synonyms: "nuke" and "zap" share ``microwave.v.01`` with
+    "microwave", whose noun is the oven. A noun made from the verb itself (its first
+    :data:`PLACE_STEM` letters) brings its direct hyponyms too: "refrigerate" gives
+    "refrigerator", below which is "fridge"; "lug" gives "luggage" but not the bags below
+    it. Lower case, ``_`` for spaces."""
+    key = verb_key(verb).replace(" ", "_")
+    out = {key} if key else set()
+    for sense in _verb_synsets(key)[:PLACE_SENSES]:
+        if sense.lexname() not in PHYSICAL_LEXNAMES:
+            continue
+        for lem in sense.lemmas():
+            for noun in lem.derivationally_related_forms():
+                syn = noun.synset()
+                if syn.pos() != "n" or syn.lexname() != "noun.artifact":
+                    continue
+                own = (
+                    len(key) >= PLACE_STEM and noun.name().lower()[:PLACE_STEM] == key[:PLACE_STEM]
+                )
+                for s in (syn, *syn.hyponyms()) if own else (syn,):
+                    out.update(n.lower() for n in s.lemma_names())
+    return frozenset(out)
+
+
 def _tree_relation(d_up: int, d_down: int) -> str:
     if d_up == 0 and d_down == 0:
         return "synonym"

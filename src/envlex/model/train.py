@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from envlex.errors import InputError
-from envlex.language.grounding import Grounder
+from envlex.language.grounding import Grounder, grounding_gold
 from envlex.model import crf
 from envlex.model.features import FEATURE_NAMES, N_FEATURES, FeatureStats, env_mask
 from envlex.model.inference import Components, InferenceConfig
@@ -488,7 +488,7 @@ def train_cached(
             pass  # a stale or damaged cache file is rebuilt (InputError: a bad lexicon entry)
     fit_on, tune_on = realign_parts(TrainConfig.from_config(config.get("model", {})).realign)
     fit = realigned(corpus, fit_on).examples(fit_ids)
-    grounder = Grounder.fit(fit, seed=int(config.get("seed", 13)))
+    grounder = Grounder.fit(fit, seed=int(config.get("seed", 13)), gold=grounding_gold(config))
     comp = comp_factory(grounder)
     tune = realigned(corpus, tune_on).examples(tune_ids)
     model = train_model(fit, tune, comp, config.get("model", {}), progress)

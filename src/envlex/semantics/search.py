@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 from envlex.language.lexical import lemma
 from envlex.language.name_match import name_words
+from envlex.language.verbs import place_words
 from envlex.protocols import Grounder
 from envlex.semantics.instantiate import Context, Score
 from envlex.semantics.logical_form import (
@@ -120,15 +121,18 @@ PLACES = ("IsPlaceableIn", "IsPlaceableOn")
 
 def verb_named(verb: str, env: Environment) -> set[str]:
     """The places whose name ends in the verb itself ("microwave it": the microwave; "bin the
-    wrapper": the garbage bin): a verb made from a noun names where the object goes. Places
-    only: "dry the plates" does not name the ginger ale ``CanadaDry``."""
+    wrapper": the garbage bin) or in a noun WordNet derives from one of its senses ("nuke it",
+    "zap it": the microwave; "refrigerate it": the fridge; :func:`place_words`): a verb made
+    from a noun names where the object goes. Places only: "dry the plates" does not name the
+    ginger ale ``CanadaDry``."""
     v = lemma(verb.lower(), "v")
     if len(v) < 3:
         return set()
+    named = place_words(v)
     return {
         o.name
         for o in env.objects
-        if o.affordances.intersection(PLACES) and (w := name_words(o.name).words) and w[-1] == v
+        if o.affordances.intersection(PLACES) and (w := name_words(o.name).words) and w[-1] in named
     }
 
 
