@@ -243,7 +243,7 @@ def test_training_reads_the_realigned_corpus_when_switched_on(monkeypatch) -> No
 
     class _G:
         @classmethod
-        def fit(cls, examples, seed=13):  # type: ignore[no-untyped-def]
+        def fit(cls, examples, seed=13, gold="touched"):  # type: ignore[no-untyped-def]
             seen["grounder"] = list(examples)
             return cls()
 

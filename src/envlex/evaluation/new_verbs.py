@@ -39,8 +39,16 @@ from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from envlex.evaluation.metrics import jaccard
+from envlex.evaluation.protocol_setup import (
+    bar,
+    choice_meta,
+    dev_setup,
+    protocol_reranker,
+    synonym_score,
+)
 from envlex.language.compounds import compound_descriptions
 from envlex.language.lexical import verb_key
+from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
@@ -360,34 +368,25 @@ def new_verb_report(
     backoff_penalty: float = 0.0,
     jobs: int = 1,
     ranker: bool = False,
-    mbr: bool = False,
-    mbr_temperature: float = 1.0,
-    relation_first: bool = False,
-    number_agreement: bool = False,
-    compounds: bool = False,
-    hold_described: bool = False,
-    synonyms: float | None = None,
-    by_kind: bool = False,
-    relative_ranking: float = 0.0,
+    parts: EnvlexParts | None = None,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only), with the dev model;
-    ``mbr``, ``relation_first`` and ``number_agreement``: with ``ranker``, the envlex
-    system's choice; ``compounds``: its reading of "the bag of chips" as one description."""
-    mbr = mbr and ranker  # the choice goes with the sparse ranker
-    relation_first = relation_first and ranker
-    number_agreement = number_agreement and ranker
-    hold_described = hold_described and ranker
-    compounds = compounds and ranker  # an envlex part: with its ranker only
+    with ``ranker``, the envlex system's ranking, choice (:func:`protocol_reranker`), reading
+    of "the bag of chips" as one description and of a new verb as its synonym, as ``parts``
+    (default: ``config``'s ``[envlex]`` table) switch them."""
+    if parts is None:
+        parts = EnvlexParts.from_config(config.get("envlex"))
     d = dev_setup(corpus, config, comp_factory, cache_dir, progress, ranker, variant_weights)
     model, comp, cfg, seed, fit, dev, weights = d
     fit_examples = corpus.examples(fit)
     verbs = protocol_verbs(fit_examples, min_clauses)
     cases = verb_cases(corpus.examples(dev), verbs, cfg.recent)
-    if compounds:
+    if ranker and parts.compounds:
         cases = [compounded(c) for c in cases]
     unseen = None
     if ranker and model.ranker is not None and model.ranker.unseen is not None:
         unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)
+    rerank = protocol_reranker(model.ranker, parts) if ranker and model.ranker else None
     report = run_protocol(
         cases,
         verbs,
@@ -401,20 +400,9 @@ def new_verb_report(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         jobs=jobs,
-        rerank=Reranker(
-            model.ranker,
-            mbr,
-            mbr_temperature,
-            relation_first,
-            number_agreement,
-            hold_described,
-            by_kind=by_kind,
-            relatives=relative_ranking,
-        )
-        if ranker and model.ranker is not None
-        else None,
+        rerank=rerank,
         unseen=unseen,
-        synonyms=synonyms,
+        synonyms=synonym_score(parts, ranker),
     )
     report.meta.update(
         seed=seed,
@@ -425,51 +413,11 @@ def new_verb_report(
         backoff=backoff,
         backoff_penalty=backoff_penalty,
         ranker=ranker,
-        mbr=mbr,
-        mbr_temperature=mbr_temperature if mbr else None,
-        mbr_by_kind=by_kind if mbr else None,
-        relative_ranking=relative_ranking if ranker else None,
-        relation_first=relation_first,
-        number_agreement=number_agreement,
-        hold_described=hold_described,
-        compounds=compounds,
-        synonyms=synonyms,
+        **choice_meta(rerank, parts, ranker),
         unseen_ranker=unseen is not None,
         verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
     )
     return report
-
-
-def dev_setup(
-    corpus: Any,
-    config: dict[str, Any],
-    comp_factory: Callable[[Any], Components],
-    cache_dir: str | None,
-    progress: bool,
-    ranker: bool,
-    variant_weights: str = "full",
-) -> tuple[Any, Components, InferenceConfig, int, Any, Any, Any]:
-    """The dev model (trained or read from the model cache) and what predicting with it
-    needs: ``(model, components, inference config, seed, fit ids, dev ids, weights)``; with
-    ``ranker``, the search a new verb gets is the sparse ranker's (as the envlex system's)."""
-    from envlex.errors import InputError
-    from envlex.model.dev import dev_split as split_of
-    from envlex.model.dev import load_or_train_dev
-
-    seed = int(config.get("seed", 13))
-    fit, dev, _ = split_of(corpus.train_ids, seed)
-    if set(dev) & set(corpus.test_ids):  # the protocol must never read a test text
-        raise InputError("the development split overlaps the test ids")
-    if not ranker:  # the paper's model needs no sparse ranker: not trained for it (faster)
-        config = {**config, "model": {**(config.get("model") or {}), "ranker": False}}
-    model, grounder, dev = load_or_train_dev(corpus, config, comp_factory, cache_dir, progress)
-    cfg = InferenceConfig.from_config(config.get("model"))
-    weights = model.weights if variant_weights == "full" else model.weights_no_env
-    if ranker and model.ranker is None:
-        raise InputError("the dev model has no sparse ranker (retrain it)")
-    if ranker and model.ranker is not None:  # as make_envlex_system searches for a new verb
-        cfg = replace(cfg, search_expand=model.ranker.search_expand)
-    return model, comp_factory(grounder), cfg, seed, fit, dev, weights
 
 
 def compounded(case: VerbCase) -> VerbCase:
@@ -480,10 +428,3 @@ def compounded(case: VerbCase) -> VerbCase:
         clause=compound_descriptions(case.clause, case.before),
         prev_clause=compound_descriptions(prev, case.before) if prev is not None else None,
     )
-
-
-def bar(items: Iterable[Any], total: int, desc: str = "new-verb clauses") -> Iterable[Any]:
-    """A progress bar on standard error over ``total`` predictions."""
-    from tqdm import tqdm
-
-    return tqdm(items, total=total, desc=desc, unit="clause", file=sys.stderr)

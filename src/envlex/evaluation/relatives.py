@@ -36,13 +36,19 @@ from envlex.evaluation.new_verbs import (
     NewVerbReport,
     Outcome,
     VerbCase,
-    bar,
     compounded,
-    dev_setup,
     predict_case,
     verb_cases,
 )
+from envlex.evaluation.protocol_setup import (
+    bar,
+    choice_meta,
+    dev_setup,
+    protocol_reranker,
+    synonym_score,
+)
 from envlex.language.lexical import verb_key
+from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.features import FeatureStats
 from envlex.model.inference import Components, InferenceConfig
 from envlex.protocols import Lexicon
@@ -198,26 +204,19 @@ def relative_report(
     progress: bool = False,
     jobs: int = 1,
     ranker: bool = False,
-    mbr: bool = False,
-    mbr_temperature: float = 1.0,
-    relation_first: bool = False,
-    number_agreement: bool = False,
-    hold_described: bool = False,
-    by_kind: bool = False,
-    relative_ranking: float = 0.0,
-    compounds: bool = False,
-    synonyms: float | None = None,
+    parts: EnvlexParts | None = None,
     backoff: bool = False,
     backoff_penalty: float = 0.0,
 ) -> NewVerbReport:
     """The protocol on ``corpus``'s dev split (training texts only) with the dev model:
-    the paper's full model, or with ``ranker`` the envlex system's ranking and choice
-    (``mbr`` … ``relative_ranking`` as :class:`~envlex.model.ranker.Reranker` reads them),
-    ``compounds``, its verb reading (``synonyms``: the least score) and its ``backoff``."""
-    from envlex.model.ranker import Reranker
+    the paper's full model, or with ``ranker`` the envlex system's ranking, choice
+    (:func:`~envlex.evaluation.protocol_setup.protocol_reranker`) and readings of its
+    ``parts`` (default: ``config``'s ``[envlex]`` table); ``backoff``: its verb back-off."""
     from envlex.semantics.backoff import BackoffEntries, VerbBackoff
     from envlex.semantics.synonyms import SynonymReading
 
+    if parts is None:
+        parts = EnvlexParts.from_config(config.get("envlex"))
     model, comp, cfg, seed, fit, dev, weights = dev_setup(
         corpus, config, comp_factory, cache_dir, progress, ranker, variant_weights
     )
@@ -226,24 +225,15 @@ def relative_report(
     }
     pairs, skipped = unseen_relatives(relatives, known)
     cases = verb_cases(corpus.examples(dev), relatives, cfg.recent)
-    if ranker and compounds:
+    if ranker and parts.compounds:
         cases = [compounded(c) for c in cases]
-    if ranker and model.ranker is not None:
-        rf, na, hd = relation_first, number_agreement, hold_described
-        rerank = Reranker(
-            model.ranker,
-            mbr,
-            mbr_temperature,
-            rf,
-            na,
-            hd,
-            by_kind=by_kind,
-            relatives=relative_ranking,
-        )
+    rerank = protocol_reranker(model.ranker, parts) if ranker and model.ranker else None
+    if rerank is not None:
         comp = replace(comp, rerank=rerank)
     if backoff:
         entries = BackoffEntries(VerbBackoff(model.lexicon), backoff_penalty)
         comp = replace(comp, extra_entries=entries)
+    least = synonym_score(parts, ranker)
     report = run_relatives(
         cases,
         pairs,
@@ -252,7 +242,7 @@ def relative_report(
         weights,
         comp,
         cfg,
-        SynonymReading(model.lexicon, synonyms) if synonyms is not None else None,
+        SynonymReading(model.lexicon, least) if least is not None else None,
         partial(bar, desc="relative-verb clauses") if progress and sys.stderr.isatty() else None,
         jobs,
     )
@@ -263,10 +253,8 @@ def relative_report(
         dev_texts=len(dev),
         skipped_relatives=skipped,
         ranker=ranker,
-        mbr=mbr and ranker,
-        relative_ranking=relative_ranking if ranker else None,
+        **choice_meta(rerank, parts, ranker),
         weights=variant_weights,
-        synonyms=synonyms,
         backoff=backoff,
         verbs_without_dev_clauses=[v for v in relatives if not any(c.verb == v for c in cases)],
     )

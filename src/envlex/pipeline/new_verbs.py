@@ -49,8 +49,6 @@ def new_verbs(
     parts = EnvlexParts.from_config(pipe.config.get("envlex"))
     if backoff_penalty is None:
         backoff_penalty = parts.backoff_penalty
-    mbr = ranker and parts.mbr  # the envlex system's choice goes with its ranker
-    synonyms = parts.synonym_min if ranker and parts.synonyms else None  # an envlex part
     results = ResultCache(cache_dir(pipe.config, "results") if cache else None)
     key = result_key(
         run_context(pipe.config, pipe.planner.name, corpus_digest(corpus.root)),
@@ -59,10 +57,7 @@ def new_verbs(
         variant=variant,
         backoff=backoff,
         backoff_penalty=backoff_penalty,
-        ranker=ranker,
-        mbr=mbr,
-        mbr_temperature=parts.mbr_temperature if mbr else None,
-        synonyms=synonyms,
+        ranker=ranker,  # the [envlex] parts it applies are in the configuration
         relatives=sorted((v, list(r)) for v, r in relatives.items()) if relatives else None,
     )
     found = results.get(key)
@@ -85,43 +80,25 @@ def new_verbs(
             progress=progress,
             jobs=jobs,
             ranker=ranker,
-            mbr=mbr,
-            mbr_temperature=parts.mbr_temperature,
-            relation_first=parts.relation_first,
-            number_agreement=parts.number_agreement,
-            hold_described=parts.hold_described,
-            by_kind=parts.mbr_by_kind,
-            relative_ranking=parts.relative_ranking,
-            compounds=parts.compounds,
-            synonyms=synonyms,
+            parts=parts,
             backoff=backoff,
             backoff_penalty=backoff_penalty,
         )
-        report.meta["seconds"] = round(time.perf_counter() - start, 1)
-        results.put(key, report)
-        return report
-    report = new_verb_report(
-        corpus,
-        pipe.config,
-        factory,
-        cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
-        min_clauses=min_clauses,
-        variant_weights=variant,
-        progress=progress,
-        backoff=backoff,
-        backoff_penalty=backoff_penalty,
-        jobs=jobs,
-        ranker=ranker,
-        mbr=mbr,
-        mbr_temperature=parts.mbr_temperature,
-        relation_first=parts.relation_first,  # with the ranker only: new_verb_report says so
-        number_agreement=parts.number_agreement,
-        compounds=parts.compounds,
-        hold_described=parts.hold_described,
-        synonyms=synonyms,
-        by_kind=parts.mbr_by_kind,
-        relative_ranking=parts.relative_ranking,
-    )
+    else:
+        report = new_verb_report(
+            corpus,
+            pipe.config,
+            factory,
+            cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
+            min_clauses=min_clauses,
+            variant_weights=variant,
+            progress=progress,
+            backoff=backoff,
+            backoff_penalty=backoff_penalty,
+            jobs=jobs,
+            ranker=ranker,
+            parts=parts,
+        )
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
     return report
