@@ -93,6 +93,22 @@ def test_run_demo_end_to_end_on_unseen_verbs(demo_model_file) -> None:
     assert all(r["inapplicable"] == 0 for r in runs)
 
 
+def test_the_demo_nukes_the_ramen_in_the_microwave(demo_model_file) -> None:  # noqa: ANN001
+    """*Nuke* is no demo verb; WordNet derives the microwave from it (a synonym of
+    *microwave*), so the search puts the ramen in the microwave and switches it on."""
+    from envlex.model.store import load_model
+
+    texts = [ins.text for ins in demo_instructions()]
+    number = texts.index("Nuke the ramen.") + 1
+    doc = demo_json(run_demo(stored=load_model(demo_model_file), only=[number]))
+    (run,) = doc["instructions"]
+    assert run["unseen_verbs"] == ["nuke"]
+    (clause,) = run["clauses"]
+    assert clause["source"] == "search"
+    assert "(In InstantRamen_1 Microwave)" in clause["postcondition"]
+    assert "(state Microwave MicrowaveIsOn)" in clause["postcondition"]
+
+
 def test_run_demo_text_output(demo_model_file) -> None:
     from envlex.model.store import load_model
 
