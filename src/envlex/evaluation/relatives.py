@@ -7,7 +7,7 @@ new, but a close relative ("grab", "throw") is known, with all it learned. This 
 that question on the development split of the training texts (no test text is read):
 
 * the relatives come from a file written by hand (``data/verb_relatives.toml``: a training verb
-  and the verbs WordNet relates to it that an instruction could use instead); a listed verb
+  and verbs an instruction could use instead, most of them WordNet synonyms); a listed verb
   that some training text uses as a verb is skipped (:func:`unseen_relatives`);
 * every development clause of a listed verb (aligned, its segment changes something) is
   predicted once per relative, with the verb of its parse and the word in its text replaced
