@@ -25,12 +25,15 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _read(path: Path) -> dict[str, Any]:
+def read_toml(path: str | Path, what: str = "configuration") -> dict[str, Any]:
+    """The tables of a TOML file; an unreadable or malformed file is an :class:`InputError`
+    naming the file and ``what`` it should hold."""
+    path = Path(path)
     try:
         with path.open("rb") as fh:
             return tomllib.load(fh)
     except OSError as exc:
-        raise InputError(f"{path}: cannot read configuration: {exc.strerror}") from None
+        raise InputError(f"{path}: cannot read {what}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: invalid TOML: {exc}") from None
 
@@ -39,10 +42,10 @@ def load_config(
     path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
 ) -> dict[str, Any]:
     """The effective configuration: defaults, then ``./envlex.toml`` or ``path``, then overrides."""
-    cfg = _read(DEFAULTS)
+    cfg = read_toml(DEFAULTS)
     user = Path(path) if path else Path("envlex.toml")
     if path or user.is_file():
-        cfg = _merge(cfg, _read(user))
+        cfg = _merge(cfg, read_toml(user))
     return _merge(cfg, overrides or {})
 
 

@@ -9,6 +9,7 @@ import sys
 
 from envlex.errors import InputError
 from envlex.evaluation.grounding_eval import evaluate
+from envlex.language.grounding import GOLDS
 
 DESCRIPTION = (
     "Fit the grounding model rho on the 378 training texts (word alignments, and weights "
@@ -49,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--gold",
-        choices=("touched", "mapped"),
+        choices=GOLDS,
         default="touched",
         help="what the weights are tuned to rank first on the training arguments: any object "
         "the demonstrated segment touches, or only those the corpus arg mapping also names "

@@ -29,7 +29,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from envlex.config import PROJECT_ROOT
+from envlex.config import PROJECT_ROOT, read_toml
 from envlex.errors import InputError
 from envlex.evaluation.new_verbs import (
     CaseResult,
@@ -65,16 +65,8 @@ Rewrite = Callable[[Clause, Environment], Clause]
 
 def read_relatives(path: str | Path = RELATIVES_FILE) -> dict[str, tuple[str, ...]]:
     """``{training verb: its relatives}`` from the ``[relatives]`` table of a TOML file."""
-    import tomllib
-
     p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read the verb relatives: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: invalid TOML: {exc}") from None
+    data = read_toml(p, "the verb relatives")
     table = data.get("relatives")
     if not isinstance(table, dict) or not table:
         raise InputError(f'{p}: no [relatives] table (verb = ["relative", ...])')

@@ -469,8 +469,9 @@ class GroundingTrainer:
             rest = [ex for ex in self.examples if fold_of[ex.id] != k] if len(ids) > 1 else held
             fold_al = train_alignment(alignment_pairs(rest), model=model, iterations=iterations)
             items = grounding_items(held)
+            fold = Grounder({}, fold_al, seed=seed)  # one per fold: both golds share its cache
             for g in GOLDS:
-                t = item_table(Grounder({}, fold_al, seed=seed), items, g)
+                t = item_table(fold, items, g)
                 rows = [i for i in range(len(t)) if g == "touched" or t.gold[i].any()]
                 feats[g] += [t.x[i, t.valid[i]] for i in rows]
                 golds[g] += [t.gold[i, t.valid[i]] for i in rows]

@@ -69,36 +69,20 @@ def new_verbs(
     def factory(grounder: Grounder) -> Components:
         return Components(grounder, pipe.planner, pipe.simulator, planning=pipe.planning)
 
+    shared: dict[str, Any] = {
+        "cache_dir": str(cache_dir(pipe.config, "models")) if cache else None,
+        "variant_weights": variant,
+        "progress": progress,
+        "jobs": jobs,
+        "ranker": ranker,
+        "parts": parts,
+        "backoff": backoff,
+        "backoff_penalty": backoff_penalty,
+    }
     if relatives:
-        report = relative_report(
-            corpus,
-            pipe.config,
-            factory,
-            relatives,
-            cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
-            variant_weights=variant,
-            progress=progress,
-            jobs=jobs,
-            ranker=ranker,
-            parts=parts,
-            backoff=backoff,
-            backoff_penalty=backoff_penalty,
-        )
+        report = relative_report(corpus, pipe.config, factory, relatives, **shared)
     else:
-        report = new_verb_report(
-            corpus,
-            pipe.config,
-            factory,
-            cache_dir=str(cache_dir(pipe.config, "models")) if cache else None,
-            min_clauses=min_clauses,
-            variant_weights=variant,
-            progress=progress,
-            backoff=backoff,
-            backoff_penalty=backoff_penalty,
-            jobs=jobs,
-            ranker=ranker,
-            parts=parts,
-        )
+        report = new_verb_report(corpus, pipe.config, factory, min_clauses=min_clauses, **shared)
     report.meta["seconds"] = round(time.perf_counter() - start, 1)
     results.put(key, report)
     return report
