@@ -233,15 +233,19 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
-    assert _dropped(True, True, True, True, True, True, True, True) == ()
-    assert _dropped(True, True, True, True, True, True, True) == ("nm",)
-    assert _dropped(True, True, True, True, True, True, names=True) == ("pt",)
-    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt", "nm")
-    assert _dropped(False, True, True, True, True, True, True, True) == ("rg",)
-    assert _dropped(True, False, True, True, True, True, True, True) == ("ws",)
-    assert _dropped(True, True, True, True, True, particles=True, names=True) == ("vr",)
-    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == ("rw", "nm")
-    assert _dropped(False, False, False) == ("rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm")
+    every = (True,) * 8
+    assert _dropped(*every, asks=True) == ()
+    assert _dropped(*every) == ("rq",)
+    assert _dropped(True, True, True, True, True, True, True, asks=True) == ("nm",)
+    assert _dropped(True, True, True, True, True, True, names=True) == ("pt", "rq")
+    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt", "nm", "rq")
+    assert _dropped(False, *every[1:], asks=True) == ("rg",)
+    assert _dropped(True, False, True, True, True, True, True, True) == ("ws", "rq")
+    assert _dropped(True, True, True, True, True, particles=True, names=True) == ("vr", "rq")
+    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == ("rw", "nm", "rq")
+    assert _dropped(False, False, False) == (
+        "rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq"
+    )  # fmt: skip
 
 
 def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -> None:
@@ -267,8 +271,9 @@ def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -
 def test_particle_indicators_pair_the_verbs_particle_with_what_changes() -> None:
     """pt: the particle (the parse's, or the word after the verb in the sentence when the
     corpus parse dropped it) × each literal's sign and predicate, a state literal's state
-    name, and ``match`` when the state name holds the particle: "turn on" and "turn off"
-    differ in the sign, whatever the verb."""
+    name, ``match`` when the state name holds the particle, and ``power`` for "on" / "off"
+    and a state that says an appliance runs (a burner's too, whose name holds no "on"):
+    "turn on" and "turn off" differ in the sign, whatever the verb."""
     env = kitchen()
     on = Clause("turn", (Description("TV", "TV"),), (), ". Turn on the TV")
     ctx = rank_context(on, None, env.atoms)
@@ -277,11 +282,17 @@ def test_particle_indicators_pair_the_verbs_particle_with_what_changes() -> None
     assert sorted(n for n in names if n.startswith("pt|")) == [
         "pt|on|+IsOn",
         "pt|on|+match",
+        "pt|on|+power",
         "pt|on|-On",
     ]
     off = Clause("switch", (Description("tap", "tap"),), (), "", particles=("off",))
-    names = indicators(rank_context(off, None, env.atoms), lf("!(state Cup_1 TapIsOn)"), "x")
-    assert sorted(n for n in names if n.startswith("pt|")) == ["pt|off|-TapIsOn"]
+    def pt(post: str) -> list[str]:
+        names = indicators(rank_context(off, None, env.atoms), lf(post), "x")
+        return sorted(n for n in names if n.startswith("pt|"))
+
+    assert pt("!(state Cup_1 TapIsOn)") == ["pt|off|-TapIsOn", "pt|off|-power"]
+    assert pt("!(state Cup_1 StoveFire2)") == ["pt|off|-StoveFire2", "pt|off|-power"]
+    assert pt("!(state Cup_1 DoorIsOpen)") == ["pt|off|-DoorIsOpen"]  # a door: not power
     # no particle, or the family skipped: none
     put = Clause("put", (Description("cup", "cup"),), (), "put the cup on the sink")
     assert rank_context(put, None, env.atoms).particles == ()

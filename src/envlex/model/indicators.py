@@ -38,7 +38,9 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   parse's, else the word after the verb in its sentence) × a literal's sign and predicate,
   or a state literal's sign and state name, and ``pt|on|+match`` when the state name holds
   the particle ("turn *on* the TV": ``+IsOn``; "turn *off* the tap": ``-TapIsOn``; "pick *up*":
-  ``+Grasping``), whatever the verb (by default only the main ranker weighs it: ``[model]
+  ``+Grasping``), and ``pt|off|-power`` for "on" or "off" and a state that says an appliance
+  runs, whatever its name (:func:`powered`: "turn *off* the stove": ``-StoveFire1``),
+  whatever the verb (by default only the main ranker weighs it: ``[model]
   ranker_particles`` and ``ranker_unseen_particles``; docs/model.md).
 * ``rw`` per relation word of the clause, a literal with the two objects the word links as
   ``L`` and ``T`` (``in|+In(L,T)``: "the ramen *in* the microwave" puts the one into the other),
@@ -49,6 +51,14 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   kettle on the stove"): which of the four burners the demonstrators used, where the text
   leaves it open and the category-level families cannot tell them apart (both rankers:
   ``[model] ranker_names`` and ``ranker_unseen_names``; docs/model.md).
+* ``rq`` whether the candidate does what the clause's words ask of the objects they name,
+  whatever the verb: per on/in word, whether it puts the left object in or on the right one
+  (or on a part of it: a burner of "the stove"), unless that holds already (``rq|In|1``);
+  per description, whether a literal names its object, a part or the host of it
+  (``rq|cover|0``: the candidate leaves it alone), and ``rq|none`` when it names none of
+  them. A few weights, so what they learn holds
+  for any pair of objects (only the main ranker, off by default: ``[model] ranker_asks``;
+  docs/model.md).
 """
 
 from __future__ import annotations
@@ -64,11 +74,12 @@ from envlex.language.verbs import clause_particles
 from envlex.semantics.logical_form import LogicalForm, is_var, substitute
 from envlex.world.environment import ROBOT, Atom, Literal, category_of, part_of
 from envlex.world.instruction import Clause
+from envlex.world.naming import is_switch_state
 
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
     "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw", "vr",
-    "pt", "nm",
+    "pt", "nm", "rq",
 )  # fmt: skip
 
 
@@ -213,7 +224,9 @@ def _derived_role(obj: str, ctx: RankContext) -> str:
 
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
 #: when scoring with a ranker that has none of their names.
-OPTIONAL_FAMILIES: frozenset[str] = frozenset({"rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm"})
+OPTIONAL_FAMILIES: frozenset[str] = frozenset(
+    {"rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq"}
+)
 
 
 def indicators(
@@ -259,6 +272,8 @@ def indicators(
     if "nm" not in skip:
         kinds = {category_of(o) for o in ctx.described}
         out.extend(f"nm|{_shown(lit, str)}" for lit in post if _numbered(lit, kinds))
+    if "rq" not in skip:
+        out.extend(_asked_indicators(ctx, post))
     return out
 
 
@@ -284,7 +299,20 @@ def _particle_indicators(particles: Iterable[str], post: Iterable[Literal]) -> l
             out.append(f"pt|{p}|{sign}{lit.atom.args[1]}")
             if p in state_words(lit.atom.args[1]):
                 out.append(f"pt|{p}|{sign}match")
+            if p in _POWER_PARTICLES and powered(lit.atom.args[1]):
+                out.append(f"pt|{p}|{sign}power")
     return out
+
+
+#: The particles that say whether an appliance is to run ("turn *off* the stove").
+_POWER_PARTICLES = frozenset({"on", "off"})
+
+
+@lru_cache(maxsize=1024)
+def powered(state: str) -> bool:
+    """Whether a state says an appliance runs: a state only a knob or button sets, not a
+    door's (``IsOn``, ``TapIsOn``, ``StoveFire2``; not ``DoorIsOpen``), whatever its name."""
+    return is_switch_state(state) and "open" not in state_words(state)
 
 
 def _relation_indicators(ctx: RankContext, post: Iterable[Literal]) -> list[str]:
@@ -298,6 +326,40 @@ def _relation_indicators(ctx: RankContext, post: Iterable[Literal]) -> list[str]
         linked = {f"d{left}": "L", f"d{right}": "T"}
         names = defaultdict(lambda: "o", {o: linked.get(r, "o") for o, r in ctx.described.items()})
         out.extend(f"rw|{word}|{_named(lit, names.__getitem__)}" for lit in post)
+    return out
+
+
+#: The literal an on/in word asks for between the objects it links ("to", "near": none).
+_ASKED = {"in": "In", "into": "In", "inside": "In", "on": "On", "onto": "On", "upon": "On"}
+
+
+def _asked_indicators(ctx: RankContext, post: Iterable[Literal]) -> list[str]:
+    """``rq``: per on/in word whose literal does not hold yet, whether the postcondition
+    holds it (its right object or a part of it as the place); per described object, whether
+    a literal names it, a part or its host; whether it names none of them."""
+    by_role = {r: o for o, r in ctx.described.items()}
+    post = tuple(post)
+    out: list[str] = []
+    for word, left, right in ctx.relations:
+        pred, a, b = _ASKED.get(word), by_role.get(f"d{left}"), by_role.get(f"d{right}")
+        if pred is None or a is None or b is None or Atom(pred, (a, b)) in ctx.atoms:
+            continue
+        done = any(
+            lit.positive
+            and lit.atom.pred == pred
+            and lit.atom.args[0] == a
+            and (lit.atom.args[1] == b or part_of(lit.atom.args[1], b))
+            for lit in post
+        )
+        out.append(f"rq|{pred}|{int(done)}")
+    named = {x for lit in post for x in lit.atom.args}
+    hits = [
+        any(x == o or part_of(x, o) or part_of(o, x) for x in named)
+        for _, o in sorted(by_role.items())
+    ]
+    out.extend(f"rq|cover|{int(hit)}" for hit in hits)
+    if hits and not any(hits):
+        out.append("rq|none")  # it changes nothing the text describes
     return out
 
 

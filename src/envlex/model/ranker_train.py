@@ -242,16 +242,18 @@ def _dropped(
     verb_roles: bool = False,
     particles: bool = False,
     names: bool = False,
+    asks: bool = False,
 ) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
     state family unless ``words``, the word × predicate family unless ``predicates``, the
     verb-class family unless ``classes`` (only ever the unseen-verb ranker's), the
     relation-word family unless ``relations``, the verb × role family unless ``verb_roles``
     (only ever the main ranker's: a new verb has no indicator of its own), the particle
-    family unless ``particles``, the object-name family unless ``names``."""
+    family unless ``particles``, the object-name family unless ``names``, the asked-for
+    family unless ``asks`` (only ever the main ranker's)."""
     switches = (
         ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations),
-        ("vr", verb_roles), ("pt", particles), ("nm", names),
+        ("vr", verb_roles), ("pt", particles), ("nm", names), ("rq", asks),
     )  # fmt: skip
     return tuple(f for f, keep in switches if not keep)
 
@@ -301,6 +303,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         unseen_particles=tcfg.ranker_unseen_particles,
         names=tcfg.ranker_names,
         unseen_names=tcfg.ranker_unseen_names,
+        asks=tcfg.ranker_asks,
     )
 
 
@@ -333,6 +336,7 @@ def train_ranker(
     unseen_particles: bool = False,
     names: bool = False,
     unseen_names: bool = False,
+    asks: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -352,7 +356,8 @@ def train_ranker(
     new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
     first (:data:`~envlex.model.ranker.TARGETS`); ``particles`` / ``unseen_particles``: the
     main / unseen-verb ranker weighs the particle family ``pt``; ``names`` /
-    ``unseen_names``: the main / unseen-verb ranker weighs the object-name family ``nm``.
+    ``unseen_names``: the main / unseen-verb ranker weighs the object-name family ``nm``;
+    ``asks``: the main ranker weighs the asked-for family ``rq``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -371,12 +376,12 @@ def train_ranker(
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
     drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles,
-                    particles=particles, names=names)  # fmt: skip
+                    particles=particles, names=names, asks=asks)  # fmt: skip
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
-        relations=relations, verb_roles=verb_roles, particles=particles, names=names,
+        relations=relations, verb_roles=verb_roles, particles=particles, names=names, asks=asks,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))

@@ -67,7 +67,7 @@ STEP_CANDIDATES: tuple[float, ...] = (0.005, 0.05, 0.5, 5.0)
 GOLD_MODES: tuple[str, ...] = ("closest", "soft")
 
 #: Bump when the model file format or training changes, so cached models are rebuilt.
-MODEL_VERSION = 8
+MODEL_VERSION = 9
 
 
 @dataclass(frozen=True)
@@ -83,8 +83,7 @@ class TrainConfig:
     gold: str = "closest"
     # also tune on every clause as if its verb were new (see build_instances' hidden_stats)
     unseen_verbs: bool = False
-    # true: train on the corpus seen through envlex.world.realign; "fit" / "tune": only that
-    # part (lexicon, stats and grounder / CRF); part of the model cache key
+    # true: train on envlex.world.realign's corpus ("fit" / "tune": that part); in the cache key
     realign: bool | str = False
     # K > 1: also tune on the fit texts, cross-fitted: each of K folds gets its candidates
     # from the other folds' lexicon and statistics; 0 or 1: the tuning split only
@@ -112,6 +111,7 @@ class TrainConfig:
     ranker_unseen_particles: bool = False
     ranker_names: bool = True  # nm: which of several alike objects, main / unseen ranker
     ranker_unseen_names: bool = True
+    ranker_asks: bool = False  # rq: does what the on/in words and descriptions ask (main)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
