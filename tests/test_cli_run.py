@@ -377,6 +377,24 @@ def test_verbose_logs_each_planner_call_with_cache_hits() -> None:
     assert p.stats() == {"calls": 2}
 
 
+def test_verbose_shows_the_candidates_ranked_next() -> None:
+    from envlex.pipeline import carry_out, format_report
+
+    alts = [{"postcondition": "(Near Robot Mug_1)", "source": "search", "score": 0.25}]
+    tr = ClauseTrace(
+        "take(mug)",
+        "(Grasping Robot Mug_1)",
+        "lexicon",
+        "take train 0#0",
+        plan=("moveto Mug_1", "grasp Mug_1"),
+        extra={"alternatives": alts},
+    )
+    rep = carry_out("take the mug", _env(), _clauses()[:1], FakeSystem([tr]), walk_and_grasp())
+    line = "  next: (Near Robot Mug_1)  (search, score 0.25)"
+    assert line in format_report(rep, verbose=True).splitlines()
+    assert "next:" not in format_report(rep)
+
+
 def test_quiet_prints_only_actions() -> None:
     from argparse import Namespace
     from io import StringIO

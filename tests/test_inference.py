@@ -181,6 +181,10 @@ def test_inference_picks_first_satisfiable_in_rank_order() -> None:
     assert tr.postcondition == "(On Mug_1 Table_1)" and tr.planner_calls == 2
     assert tr.source == "search" and tr.explored == 3 and len(pred.actions) == 1
     assert tr.plan == tuple(str(a) for a in pred.actions)
+    # the trace names the best other candidates, in rank order, the unsatisfiable first one too
+    alts = tr.extra["alternatives"]
+    assert [a["postcondition"] for a in alts] == ["(On Cup_1 Table_1)", "(Grasping Robot Mug_1)"]
+    assert alts[0]["source"] == "search" and alts[0]["score"] > alts[1]["score"]
 
 
 def test_planner_call_cap_and_unsatisfiable_clause_continues() -> None:
@@ -201,6 +205,11 @@ def test_planner_call_cap_and_unsatisfiable_clause_continues() -> None:
     )
     first, second = pred.trace
     assert first.postcondition == "" and first.planner_calls == 1 and first.plan == ()
+    # nothing chosen: the alternatives are the best candidates, none left out
+    assert [a["postcondition"] for a in first.extra["alternatives"]] == [
+        "(On Cup_1 Table_1)",
+        "(On Mug_1 Table_1)",
+    ]
     assert second.postcondition == "(Grasping Robot Mug_1)"
     assert len(pred.actions) == 1
 

@@ -391,7 +391,7 @@ def infer(
         if left is not None and left <= 0:  # the run's time limit: the rest get no actions
             out = {"status": "timeout", "message": "the run's time limit was reached"}
             for st in states:
-                tr = clause_trace(clause, None, (), 0, 0, 0, 0, weights, known)
+                tr = clause_trace(clause, None, (), 0, 0, 0, (), weights, known)
                 tr.extra["planner_outcomes"] = [out]
                 nxt.append(replace(st, traces=st.traces + (tr,)))
             states = nxt
@@ -402,7 +402,7 @@ def infer(
             why = why or (comp.skip(clause, st.env) if comp.skip is not None else "")
             st = replace(st, branches=branches)
             if why:  # negated, or its branch is not taken: no actions, no choice
-                tr = clause_trace(clause, None, (), 0, 0, 0, 0, weights, known)
+                tr = clause_trace(clause, None, (), 0, 0, 0, (), weights, known)
                 tr.extra["skipped"] = why
                 nxt.append(replace(st, traces=st.traces + (tr,)))
                 continue
@@ -445,7 +445,7 @@ def infer(
                 if cfg.mention_recency:
                     recent = mentioned_last(recent, cand.form, ground, cfg.recent)
                 tr = clause_trace(
-                    clause, cand, acts, calls, explored, approx, len(ranked), weights, known
+                    clause, cand, acts, calls, explored, approx, ranked, weights, known
                 )
                 tr.extra["planner_outcomes"] = list(outcomes)
                 tr.extra["grounding"] = list(ground)
@@ -465,7 +465,7 @@ def infer(
                 )
             if not found:  # no satisfiable candidate: no actions, the next clause continues
                 tr = clause_trace(
-                    clause, None, (), calls, explored, approx, len(ranked), weights, known
+                    clause, None, (), calls, explored, approx, ranked, weights, known
                 )
                 tr.extra["planner_outcomes"] = outcomes
                 tr.extra["grounding"] = list(ground)

@@ -37,6 +37,27 @@ def planner_outcome(sol: Solution) -> dict[str, str]:
     return {"status": status, "message": sol.message}
 
 
+#: How many of a clause's best candidates besides the chosen one its trace names.
+ALTERNATIVES = 3
+
+
+def alternatives(ranked: Sequence[Scored], chosen: Scored | None) -> list[dict[str, Any]]:
+    """The :data:`ALTERNATIVES` best candidates other than ``chosen``, in the order they were
+    tried: what the ranking put next (postcondition, source, score), for a person to see why
+    one won."""
+    taken = chosen.form.postcondition if chosen is not None else None
+    out = [c for c in ranked[: ALTERNATIVES + 1] if c.form.postcondition != taken]
+    out = out[:ALTERNATIVES]
+    return [
+        {
+            "postcondition": format_postcondition(c.form.postcondition),
+            "source": c.source,
+            "score": round(c.score, 4),
+        }
+        for c in out
+    ]
+
+
 def clause_trace(
     clause: Clause,
     chosen: Scored | None,
@@ -44,16 +65,17 @@ def clause_trace(
     calls: int,
     explored: int,
     approximated: int,
-    n_cands: int,
+    ranked: Sequence[Scored],
     weights: np.ndarray,
     known: bool,
 ) -> ClauseTrace:
-    """What inference reports about one clause: the chosen candidate (or none), its plan and
-    the search's counts."""
+    """What inference reports about one clause: the chosen candidate (or none), its plan,
+    the search's counts and the best of the other candidates (:func:`alternatives`)."""
     extra: dict[str, Any] = {
-        "candidates": n_cands,
+        "candidates": len(ranked),
         "approximated": approximated,
         "verb_known": known,
+        "alternatives": alternatives(ranked, chosen),
     }
     if chosen is None:
         return ClauseTrace(str(clause), explored=explored, planner_calls=calls, extra=extra)

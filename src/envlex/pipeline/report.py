@@ -7,7 +7,7 @@ same JSON object is what every other front end (the demo, a server) hands out.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -247,6 +247,13 @@ def report_json(rep: RunReport) -> dict[str, Any]:
     }
 
 
+def _alternative_lines(alts: Iterable[Mapping[str, Any]]) -> list[str]:
+    """``-v``: the candidates the ranking put next, one per line with source and score."""
+    return [
+        f"  next: {a['postcondition']}  ({a['source']}, score {a['score']:g})" for a in alts
+    ]
+
+
 def _desc_line(cl: Clause, grounding: Sequence[str | None] | None = None) -> str:
     # with the model's grounding (argmax ρ per description, in the clause's environment), so
     # that a description no object of the home matches shows as such
@@ -308,6 +315,8 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
                 lines.append(f"  carried out: {printable(str(tr.extra['how']))}")
             if verbose and tr.extra.get("entry"):
                 lines.append(f"  entry: {tr.extra['entry']}  mapping: {tr.extra.get('mapping')}")
+            if verbose:
+                lines.extend(_alternative_lines(tr.extra.get("alternatives") or ()))
         elif c.skipped:
             lines.append(f"  skipped: {printable(c.skipped)}: no actions")
             continue
@@ -316,6 +325,8 @@ def format_report(rep: RunReport, verbose: bool = False) -> str:
         else:
             lines.append("  postcondition: none satisfiable: no actions for this clause")
         if not c.grounded:
+            if verbose:
+                lines.extend(_alternative_lines(tr.extra.get("alternatives") or ()))
             for k, o in enumerate(c.planner_outcomes, start=1):
                 why = f": {printable(o['message'])}" if o.get("message") else ""
                 lines.append(f"  planner call {k}: {o.get('status')}{why}")
