@@ -377,19 +377,26 @@ def test_verbose_logs_each_planner_call_with_cache_hits() -> None:
     assert p.stats() == {"calls": 2}
 
 
-def test_verbose_shows_the_candidates_ranked_next() -> None:
-    from envlex.pipeline import carry_out, format_report
+def _take_the_mug(**extra: object):  # noqa: ANN202
+    """The report of "take the mug" carried out by a system that grasps the mug."""
+    from envlex.pipeline import carry_out
 
-    alts = [{"postcondition": "(Near Robot Mug_1)", "source": "search", "score": 0.25}]
     tr = ClauseTrace(
         "take(mug)",
         "(Grasping Robot Mug_1)",
         "lexicon",
         "take train 0#0",
         plan=("moveto Mug_1", "grasp Mug_1"),
-        extra={"alternatives": alts},
+        extra=dict(extra),
     )
-    rep = carry_out("take the mug", _env(), _clauses()[:1], FakeSystem([tr]), walk_and_grasp())
+    return carry_out("take the mug", _env(), _clauses()[:1], FakeSystem([tr]), walk_and_grasp())
+
+
+def test_verbose_shows_the_candidates_ranked_next() -> None:
+    from envlex.pipeline import format_report
+
+    alts = [{"postcondition": "(Near Robot Mug_1)", "source": "search", "score": 0.25}]
+    rep = _take_the_mug(alternatives=alts)
     line = "  next: (Near Robot Mug_1)  (search, score 0.25)"
     assert line in format_report(rep, verbose=True).splitlines()
     assert "next:" not in format_report(rep)
@@ -400,16 +407,8 @@ def test_quiet_prints_only_actions() -> None:
     from io import StringIO
 
     from envlex.cli.run_cmd import emit
-    from envlex.pipeline import carry_out
 
-    tr = ClauseTrace(
-        "take(mug)",
-        "(Grasping Robot Mug_1)",
-        "lexicon",
-        "take train 0#0",
-        plan=("moveto Mug_1", "grasp Mug_1"),
-    )
-    rep = carry_out("take the mug", _env(), _clauses()[:1], FakeSystem([tr]), walk_and_grasp())
+    rep = _take_the_mug()
     buf = StringIO()
     emit(rep, Namespace(json=False, quiet=True, verbose=False), buf)
     assert buf.getvalue() == "moveto Mug_1\ngrasp Mug_1\n"
