@@ -56,9 +56,8 @@ words and the current environment (:class:`RankContext`); a family is a name's p
   (or on a part of it: a burner of "the stove"), unless that holds already (``rq|In|1``);
   per description, whether a literal names its object, a part or the host of it
   (``rq|cover|0``: the candidate leaves it alone), and ``rq|none`` when it names none of
-  them. A few weights, so what they learn holds
-  for any pair of objects (only the main ranker, off by default: ``[model] ranker_asks``;
-  docs/model.md).
+  them. A few weights, so what they learn holds for any pair of objects (only the main
+  ranker, off by default: ``[model] ranker_asks``; docs/model.md).
 """
 
 from __future__ import annotations

@@ -42,9 +42,9 @@ ALTERNATIVES = 3
 
 
 def alternatives(ranked: Sequence[Scored], chosen: Scored | None) -> list[dict[str, Any]]:
-    """The :data:`ALTERNATIVES` best candidates other than ``chosen``, in the order they were
-    tried: what the ranking put next (postcondition, source, score), for a person to see why
-    one won."""
+    """The :data:`ALTERNATIVES` best candidates other than ``chosen``, in rank order (those
+    above it could not be planned): postcondition, source and score, for a person to see
+    what else the ranking weighed."""
     taken = chosen.form.postcondition if chosen is not None else None
     out = [c for c in ranked[: ALTERNATIVES + 1] if c.form.postcondition != taken]
     out = out[:ALTERNATIVES]
