@@ -41,8 +41,8 @@ from typing import Any
 from envlex.evaluation.metrics import jaccard
 from envlex.evaluation.protocol_setup import (
     bar,
-    choice_meta,
     dev_setup,
+    protocol_meta,
     protocol_reranker,
     synonym_score,
 )
@@ -405,18 +405,15 @@ def new_verb_report(
         synonyms=synonym_score(parts, ranker),
     )
     report.meta.update(
-        seed=seed,
-        fit_texts=len(fit),
-        dev_texts=len(dev),
         min_clauses=min_clauses,
-        weights=variant_weights,
-        backoff=backoff,
         backoff_penalty=backoff_penalty,
-        ranker=ranker,
-        **choice_meta(rerank, parts, ranker),
         unseen_ranker=unseen is not None,
-        verbs_without_dev_clauses=[v for v in verbs if not any(c.verb == v for c in cases)],
-    )
+        **protocol_meta(
+            seed=seed, fit=fit, dev=dev, weights=variant_weights, backoff=backoff,
+            ranker=ranker, rerank=rerank, parts=parts, verbs=verbs,
+            clause_verbs=(c.verb for c in cases),
+        ),
+    )  # fmt: skip
     return report
 
 

@@ -5,7 +5,7 @@ system's ranking and choice as they apply it, and the progress bar."""
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sized
 from dataclasses import replace
 from typing import Any
 
@@ -75,6 +75,35 @@ def choice_meta(rerank: Reranker | None, parts: EnvlexParts, ranker: bool) -> di
         "hold_described": rerank is not None and rerank.hold_described,
         "compounds": ranker and parts.compounds,
         "synonyms": synonym_score(parts, ranker),
+    }
+
+
+def protocol_meta(
+    *,
+    seed: int,
+    fit: Sized,
+    dev: Sized,
+    weights: str,
+    backoff: bool,
+    ranker: bool,
+    rerank: Reranker | None,
+    parts: EnvlexParts,
+    verbs: Iterable[str],
+    clause_verbs: Iterable[str],
+) -> dict[str, Any]:
+    """The meta both verb protocols' reports share: the split, the model's variant and the
+    envlex parts (:func:`choice_meta`), and the ``verbs`` no dev clause (of ``clause_verbs``)
+    has."""
+    seen = set(clause_verbs)
+    return {
+        "seed": seed,
+        "fit_texts": len(fit),
+        "dev_texts": len(dev),
+        "weights": weights,
+        "backoff": backoff,
+        "ranker": ranker,
+        **choice_meta(rerank, parts, ranker),
+        "verbs_without_dev_clauses": [v for v in verbs if v not in seen],
     }
 
 

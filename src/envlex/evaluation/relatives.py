@@ -42,8 +42,8 @@ from envlex.evaluation.new_verbs import (
 )
 from envlex.evaluation.protocol_setup import (
     bar,
-    choice_meta,
     dev_setup,
+    protocol_meta,
     protocol_reranker,
     synonym_score,
 )
@@ -240,14 +240,11 @@ def relative_report(
     )
     report.meta.update(
         protocol="relatives",
-        seed=seed,
-        fit_texts=len(fit),
-        dev_texts=len(dev),
         skipped_relatives=skipped,
-        ranker=ranker,
-        **choice_meta(rerank, parts, ranker),
-        weights=variant_weights,
-        backoff=backoff,
-        verbs_without_dev_clauses=[v for v in relatives if not any(c.verb == v for c in cases)],
-    )
+        **protocol_meta(
+            seed=seed, fit=fit, dev=dev, weights=variant_weights, backoff=backoff,
+            ranker=ranker, rerank=rerank, parts=parts, verbs=relatives,
+            clause_verbs=(c.verb for c in cases),
+        ),
+    )  # fmt: skip
     return report
