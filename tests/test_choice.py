@@ -81,6 +81,60 @@ def test_kind_keys_count_each_pattern_as_often_as_it_occurs() -> None:
     assert util == pytest.approx([0.75, 0.75])  # J = 1/2 between them, 1 with themselves
 
 
+def test_open_kinds_merge_only_what_the_text_leaves_open() -> None:
+    """With the categories the descriptions name kept (``named``), the burners of "the
+    stove" still count as one, but the two books of "the book" stay two objects: the
+    lifting then loses to the burners, and moving the other book no longer counts for
+    moving the named one. The Reranker's ``open_kinds`` keeps the described categories."""
+    two = lf("(On Book_1 Shelf_1) & (On Kettle StoveFire_2)").postcondition
+    keys = kind_keys(two, frozenset({"Book"}))
+    assert {k for k, _ in keys} == {(True, "On", ("Book_1", "Shelf")), (True, "On", ("Kettle",
+                                    "StoveFire"))}  # fmt: skip
+    books = [_scored("(On Book_1 Shelf_1)", 0.0), _scored("(On Book_2 Shelf_1)", 0.0)]
+    assert expected_jaccard(books, by_kind=True) == pytest.approx([1.0, 1.0])
+    assert expected_jaccard(books, True, True, frozenset({"Book"})) == pytest.approx([0.5, 0.5])
+    burners = [
+        _scored(f"(On Kettle StoveFire_{k}) & !(On Kettle Sink)", 1.0 - 0.01 * k)
+        for k in (1, 2, 3, 4)
+    ]
+    ranked = [*burners, _scored("!(On Kettle Sink)", 0.9)]
+    kettle = frozenset({"Kettle", "Stove"})  # "put the kettle on the stove"
+    assert by_expected_jaccard(ranked, by_kind=True, named=kettle)[0].form == burners[0].form
+    env = kitchen()
+    clause = Clause("put", (Description("kettle", "kettle"), Description("stove", "stove")))
+    names = ("va|put|+On(x,x)",)
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([1.0]))
+    described = {"Kettle": "d0", "Stove": "d1"}
+    by_object = Reranker(ranker, mbr=True)(clause, None, env, ranked, described)
+    assert by_object[0].form == ranked[4].form  # the lifting all four share
+    opened = Reranker(ranker, mbr=True, open_kinds=True)(clause, None, env, ranked, described)
+    assert opened[0].form == burners[0].form
+
+
+def test_compared_by_what_they_change_forms_with_a_no_op_literal_are_one() -> None:
+    """With ``atoms``, two forms that differ only in a literal that holds already (the cup
+    stands on no table) are the same change, so they support one another against a lone
+    form of slightly higher score; compared as written they split their mass. The
+    Reranker's ``changes_only`` passes e_i."""
+    env = kitchen()  # the cup stands on the sink, on no table
+    lone = _scored("(Near Robot Cup_1)", 1.5)
+    grasp = _scored("(Grasping Robot Cup_1) & !(On Cup_1 Sink_1)", 0.9)
+    noop = _scored("(Grasping Robot Cup_1) & !(On Cup_1 Sink_1) & !(On Cup_1 Table_1)", 0.9)
+    ranked = [lone, grasp, noop]
+    p = softmax([1.5, 0.9, 0.9])
+    as_written = expected_jaccard(ranked)
+    assert as_written[1] == pytest.approx(p[1] + 2 / 3 * p[2])
+    changed = expected_jaccard(ranked, atoms=env.atoms)
+    assert changed[1] == pytest.approx(changed[2]) == pytest.approx(p[1] + p[2])
+    assert changed[0] == pytest.approx(p[0])
+    names = ("va|take|+Near(Robot,x)", "va|take|+Grasping(Robot,x)")
+    ranker = SparseRanker(np.zeros(N_FEATURES), names, np.array([1.5, 0.9]))
+    clause = Clause("take", (Description("cup", "cup"),))
+    assert Reranker(ranker, mbr=True)(clause, None, env, ranked)[0].form == lone.form
+    both = Reranker(ranker, mbr=True, changes_only=True)(clause, None, env, ranked)
+    assert both[0].form in (grasp.form, noop.form)
+
+
 def test_with_k_hypotheses_only_the_best_scored_k_are_choices() -> None:
     """An amalgam of two common literals agrees a little with everything and wins a flat
     distribution; with the choices limited to the 2 best-scored forms it follows them, and
@@ -245,3 +299,20 @@ def test_number_agreement_puts_the_forms_with_more_of_a_kind_than_named_last() -
     on = Reranker(ranker, agree_number=True)(take("book"), None, env, ranked, described)
     off = Reranker(ranker)(take("book"), None, env, ranked, described)
     assert on[0].form == ranked[1].form and off[0].form == ranked[0].form
+
+
+def test_the_envlex_system_merges_only_open_kinds_by_default(demo_model_file) -> None:  # noqa: ANN001
+    """``[envlex] mbr_open_kinds`` is on by default and reaches the system's Reranker (and
+    its ablation row flips it); ``mbr_changes`` is off."""
+    from envlex.config import load_config
+    from envlex.model.envlex_parts import ABLATIONS, EnvlexParts
+    from envlex.pipeline import Pipeline
+
+    assert EnvlexParts().mbr_open_kinds and not EnvlexParts().mbr_changes
+    assert ABLATIONS["envlex-open-kinds"] == "mbr_open_kinds"
+    rerank = Pipeline.from_config(model=demo_model_file).system().comp.rerank
+    assert isinstance(rerank, Reranker) and rerank.open_kinds and not rerank.changes_only
+    off = dict(load_config())
+    off["envlex"] = {**off.get("envlex", {}), "mbr_open_kinds": False, "mbr_changes": True}
+    rerank = Pipeline.from_config(off, model=demo_model_file).system().comp.rerank
+    assert isinstance(rerank, Reranker) and not rerank.open_kinds and rerank.changes_only

@@ -17,6 +17,7 @@ from envlex.model.ranker import (
     item_score,
     top1_quality,
 )
+from envlex.world.environment import Literal
 from envlex.world.instruction import Clause, Description
 
 
@@ -147,6 +148,58 @@ def test_a_soft_target_also_rewards_near_misses() -> None:
     assert not np.array_equal(soft.sparse, closest.sparse)
     with pytest.raises(ValueError, match="unknown ranker target"):
         fit(lists, l2=1e-3, target="best")
+
+
+def _expected_jaccard(lists: list[list[RankItem]], ranker: SparseRanker) -> float:
+    """Mean Σ p(c)·J(c) of the lists under the ranker's softmax."""
+    out = []
+    for items in lists:
+        s = np.array([item_score(ranker)(it) for it in items])
+        p = np.exp(s - s.max()) / np.exp(s - s.max()).sum()
+        out.append(float(p @ [it.quality for it in items]))
+    return float(np.mean(out))
+
+
+def test_the_risk_target_maximizes_the_expected_jaccard_the_choice_uses() -> None:
+    """``target="risk"`` starts from the closest-target weights and raises each list's
+    expected Jaccard under the softmax (minimum-risk training), the penalty on the distance
+    from where it started: it ends higher than the closest target and ranks the same first;
+    deterministic."""
+    lists = _lists()
+    closest, risk = fit(lists, l2=1e-4), fit(lists, l2=1e-4, target="risk")
+    assert risk.meta["target"] == "risk"
+    assert _expected_jaccard(lists, risk) > _expected_jaccard(lists, closest)
+    assert top1_quality(lists, item_score(risk)) == pytest.approx((5 * 1.0 + 0.5) / 6)
+    again = fit(lists, l2=1e-4, target="risk")
+    assert np.array_equal(again.sparse, risk.sparse)
+
+
+def test_the_changes_target_counts_only_what_a_form_changes() -> None:
+    """``changes``: a literal that holds already asks the plan for nothing, so the form with
+    it (lower Jaccard as written) and the form without it are both the target, where
+    ``closest`` puts only the shorter one first."""
+    from envlex.world.environment import atom
+    from envlex.world.outcome import changes, jaccard
+
+    before = {atom("On", "Cup_1", "Sink_1")}
+    gold = lf("(Grasping Robot Cup_1) & !(On Cup_1 Sink_1)").postcondition
+    short = lf("(Grasping Robot Cup_1) & !(On Cup_1 Sink_1)").postcondition
+    noop = lf("(Grasping Robot Cup_1) & !(On Cup_1 Sink_1) & !(On Cup_1 Table_1)").postcondition
+    assert changes(noop, before) == short and changes(short, before) == short
+    assert changes(lf("(On Cup_1 Sink_1)").postcondition, before) == frozenset()
+
+    def item(name: str, post: frozenset[Literal]) -> RankItem:
+        return RankItem(np.zeros(N_FEATURES), (name,), jaccard(post, gold), 0.0,
+                        jaccard(changes(post, before), gold))  # fmt: skip
+
+    lists = [[item("va|take|short", short), item("va|take|noop", noop),
+              item("va|take|walk", lf("(Near Robot Cup_1)").postcondition)]] * 3  # fmt: skip
+    closest, ch = fit(lists, l2=1e-3), fit(lists, l2=1e-3, target="changes")
+    assert ch.meta["target"] == "changes"
+    c, k = closest.index, ch.index
+    assert closest.sparse[c["va|take|short"]] > closest.sparse[c["va|take|noop"]]
+    assert ch.sparse[k["va|take|short"]] == pytest.approx(ch.sparse[k["va|take|noop"]])
+    assert ch.sparse[k["va|take|noop"]] > ch.sparse[k["va|take|walk"]]
 
 
 def test_lists_without_a_close_candidate_are_left_out() -> None:
@@ -430,5 +483,6 @@ def test_an_unknown_ranker_target_in_the_configuration_fails_before_training() -
 
     assert TrainConfig.from_config({"ranker_target": "soft"}).ranker_target == "soft"
     assert TrainConfig.from_config(None).ranker_target == "closest"
-    with pytest.raises(InputError, match="ranker_target must be one of: closest, soft, f2"):
+    one_of = "ranker_target must be one of: closest, soft, f2, risk, changes"
+    with pytest.raises(InputError, match=one_of):
         TrainConfig.from_config({"ranker_target": "best"})

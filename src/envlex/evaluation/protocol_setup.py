@@ -59,6 +59,8 @@ def protocol_reranker(ranker: SparseRanker, parts: EnvlexParts) -> Reranker:
         parts.hold_described,
         by_kind=parts.mbr_by_kind,
         relatives=parts.relative_ranking,
+        open_kinds=parts.mbr_open_kinds,
+        changes_only=parts.mbr_changes,
     )
 
 
@@ -69,6 +71,8 @@ def choice_meta(rerank: Reranker | None, parts: EnvlexParts, ranker: bool) -> di
         "mbr": mbr,
         "mbr_temperature": rerank.temperature if rerank is not None and mbr else None,
         "mbr_by_kind": rerank.by_kind if rerank is not None and mbr else None,
+        "mbr_open_kinds": rerank.open_kinds if rerank is not None and mbr else None,
+        "mbr_changes": rerank.changes_only if rerank is not None and mbr else None,
         "relative_ranking": rerank.relatives if rerank is not None else None,
         "relation_first": rerank is not None and rerank.relation_first,
         "number_agreement": rerank is not None and rerank.agree_number,

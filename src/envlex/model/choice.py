@@ -16,12 +16,15 @@ With ``by_kind``, two objects of one category count as the same object in that J
 (literals compared as multisets of their category patterns): four candidates that put the
 kettle on each of the stove's four burners then support one another instead of splitting
 the mass, which otherwise made the one literal they share, lifting the kettle, the choice.
-Among candidates equal under it the ranker's order decides which object.
+Among candidates equal under it the ranker's order decides which object. Objects of the
+``named`` categories (those the clause's descriptions name) can keep their names: which book
+of "the book", the text says; which burner of "the stove", it leaves open.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from dataclasses import replace
 
 import numpy as np
@@ -31,6 +34,7 @@ from envlex.model.scored import Scored, rank_order
 from envlex.semantics.search import plural, verb_named
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of, part_of
 from envlex.world.instruction import Clause
+from envlex.world.outcome import changes
 
 #: Candidates with less probability than this are left out of the expectation (they could
 #: change it by at most this much each, and they make it quadratic in the list's length).
@@ -48,14 +52,17 @@ def softmax(scores: Sequence[float], temperature: float = 1.0) -> np.ndarray:
 Pattern = tuple[bool, str, tuple[str, ...]]
 
 
-def kind_keys(post: frozenset[Literal]) -> list[tuple[Pattern, int]]:
+def kind_keys(
+    post: frozenset[Literal], named: frozenset[str] = frozenset()
+) -> list[tuple[Pattern, int]]:
     """``post`` as a multiset of category patterns, one key per literal: ``(On Kettle
     StoveFire_2)`` → ``((True, "On", ("Kettle", "StoveFire")), 0)``, the second literal
-    of the same pattern numbered 1, and so on (sets of keys then intersect as multisets)."""
+    of the same pattern numbered 1, and so on (sets of keys then intersect as multisets).
+    An object whose category is in ``named`` stays itself."""
     seen: dict[Pattern, int] = {}
     out = []
     for lit in post:  # which of two equal patterns is numbered 0 does not matter
-        kinds = tuple(category_of(a) for a in lit.atom.args)
+        kinds = tuple(a if category_of(a) in named else category_of(a) for a in lit.atom.args)
         pattern: Pattern = (lit.positive, lit.atom.pred, kinds)
         k = seen[pattern] = seen.get(pattern, -1) + 1
         out.append((pattern, k))
@@ -63,17 +70,27 @@ def kind_keys(post: frozenset[Literal]) -> list[tuple[Pattern, int]]:
 
 
 def expected_jaccard(
-    ranked: Sequence[Scored], temperature: float = 1.0, by_kind: bool = False
+    ranked: Sequence[Scored],
+    temperature: float = 1.0,
+    by_kind: bool = False,
+    named: frozenset[str] = frozenset(),
+    atoms: AbstractSet[Atom] | None = None,
 ) -> list[float]:
     """u(c) of each candidate (in the order given) under the softmax of the scores
-    (``by_kind``: objects of one category interchangeable, :func:`kind_keys`)."""
+    (``by_kind``: objects of one category interchangeable, but those of the categories
+    ``named``, :func:`kind_keys`; ``atoms``: the postconditions compared by what they change
+    there, :func:`~envlex.world.outcome.changes`)."""
     if not ranked:
         return []
     p = softmax([c.score for c in ranked], temperature)
     keep = np.flatnonzero(p >= MIN_PROBABILITY)
     # literal-incidence matrix: intersections of every pair at once, in integers
     column: dict[object, int] = {}
-    keys = [kind_keys(c.form.postcondition) if by_kind else c.form.postcondition for c in ranked]
+    posts = [
+        c.form.postcondition if atoms is None else changes(c.form.postcondition, atoms)
+        for c in ranked
+    ]
+    keys = [kind_keys(post, named) if by_kind else post for post in posts]
     rows = [[column.setdefault(k, len(column)) for k in ks] for ks in keys]
     m = np.zeros((len(ranked), max(1, len(column))), dtype=np.int64)
     for i, cols in enumerate(rows):
@@ -86,7 +103,12 @@ def expected_jaccard(
 
 
 def by_expected_jaccard(
-    ranked: Sequence[Scored], temperature: float = 1.0, by_kind: bool = False, hypotheses: int = 0
+    ranked: Sequence[Scored],
+    temperature: float = 1.0,
+    by_kind: bool = False,
+    hypotheses: int = 0,
+    named: frozenset[str] = frozenset(),
+    atoms: AbstractSet[Atom] | None = None,
 ) -> list[Scored]:
     """The candidates ordered by :func:`expected_jaccard`, best first, each with that as its
     score (ties by the scores' order, then by postcondition text, so the order is the same
@@ -96,7 +118,7 @@ def by_expected_jaccard(
     common literals), does not win a flat distribution."""
     if len(ranked) < 2:
         return list(ranked)
-    util = expected_jaccard(ranked, temperature, by_kind)
+    util = expected_jaccard(ranked, temperature, by_kind, named, atoms)
     top = set(range(len(ranked)))
     if 0 < hypotheses < len(ranked):
         top = set(sorted(top, key=lambda i: rank_order(ranked[i]))[:hypotheses])

@@ -28,6 +28,11 @@ class EnvlexParts:
     mbr_temperature: float = 1.0
     # for it: objects of one category count as the same object (the kettle on any burner)
     mbr_by_kind: bool = False
+    # for it: only objects of a kind no description names count as one (which burner of
+    # "the stove"; which book of "the book", the text says)
+    mbr_open_kinds: bool = True
+    # for it: candidates compared by what they change (a literal that holds already left out)
+    mbr_changes: bool = False
     # for it: only the K candidates of highest score are choices (the others still count as
     # evidence); 0: every candidate is one
     mbr_hypotheses: int = 0
@@ -111,6 +116,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-realign": "realign",
     "envlex-ranker": "sparse_ranker",
     "envlex-mbr": "mbr",
+    "envlex-open-kinds": "mbr_open_kinds",
     "envlex-absent": "skip_absent",
     "envlex-number": "number_agreement",
     "envlex-compounds": "compounds",
@@ -141,6 +147,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "realign": "re-aligned training clauses",
         "sparse_ranker": "the sparse ranker (16 features only)",
         "mbr": "the expected-Jaccard choice",
+        "mbr_open_kinds": "alike objects the text leaves open as one",
         "skip_absent": "skipping what the home lacks",
         "number_agreement": "number agreement",
         "compounds": "compound descriptions",

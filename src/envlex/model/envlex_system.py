@@ -233,6 +233,8 @@ def make_envlex_system(
             chosen.relation_target,
             chosen.mbr_hypotheses,
             chosen.relative_ranking,
+            open_kinds=chosen.mbr_open_kinds,
+            changes_only=chosen.mbr_changes,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)

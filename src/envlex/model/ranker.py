@@ -44,15 +44,17 @@ from envlex.model.indicators import (
 )
 from envlex.model.scored import Scored, rank_order
 from envlex.semantics.logical_form import LogicalForm
-from envlex.world.environment import Environment
+from envlex.world.environment import Environment, category_of
 from envlex.world.instruction import Clause
 
 #: How many of a new verb's nearest known verbs :meth:`Reranker.relative_scores` reads.
 RELATIVES = 3
 
-#: What :func:`fit` puts first: the closest candidates, all ∝ Jaccard² ("soft"), or the
-#: candidates of best F2 with the demonstration ("f2": recall counts four times precision).
-TARGETS: tuple[str, ...] = ("closest", "soft", "f2")
+#: What :func:`fit` puts first: the closest candidates, all ∝ Jaccard² ("soft"), the
+#: candidates of best F2 with the demonstration ("f2": recall counts four times precision),
+#: the most expected Jaccard under the softmax ("risk": what the choice maximizes), or the
+#: closest by what they change ("changes": literals that hold already left out).
+TARGETS: tuple[str, ...] = ("closest", "soft", "f2", "risk", "changes")
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,8 @@ class RankItem:
     names: tuple[str, ...]
     quality: float
     f2: float = 0.0  # F2 of the postcondition against the demonstrated one (target "f2")
+    # Jaccard of the literals that do not hold yet with the demonstrated change ("changes")
+    changes: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -231,7 +235,13 @@ def fit(
     indicator families ``drop`` get no weight (they then count 0 when scoring).
     ``target = "soft"``: each list's target is spread over its candidates ∝ Jaccard²
     instead (a near miss counts too); ``"f2"``: the candidates of best F2 are the target
-    (a candidate that holds more of the demonstrated change beats a shorter, tighter one)."""
+    (a candidate that holds more of the demonstrated change beats a shorter, tighter one);
+    ``"risk"``: from the ``closest`` weights θ₀, the mean expected Jaccard Σ p(c)·J(c) of
+    each list under its softmax minus ``l2``·|θ − θ₀|² is maximized (minimum-risk training,
+    the counterpart of the expected-Jaccard choice, :mod:`envlex.model.choice`);
+    ``"changes"``: the closest candidates by the Jaccard of what they change (their
+    literals that do not hold yet in e_i) with the demonstrated change, so a form and the
+    same form with a literal that holds already, whose plans are the same, are one target."""
     if target not in TARGETS:
         raise ValueError(f"unknown ranker target {target!r} (one of {', '.join(TARGETS)})")
     import scipy.optimize
@@ -249,6 +259,9 @@ def fit(
     elif target == "f2":
         f2 = np.asarray([it.f2 for items in useful for it in items])
         goal = (f2 == np.repeat(np.maximum.reduceat(f2, starts), sizes)).astype(float)
+    elif target == "changes":
+        ch = np.asarray([it.changes for items in useful for it in items])
+        goal = (ch == np.repeat(np.maximum.reduceat(ch, starts), sizes)).astype(float)
     else:
         goal = (quality == np.repeat(best, sizes)).astype(float)
     goal /= np.repeat(np.add.reduceat(goal, starts), sizes)
@@ -264,9 +277,30 @@ def fit(
         grad = x.T @ (goal - p)
         return -ll / n_lists + l2 * float(w @ w), -grad / n_lists + 2 * l2 * w
 
-    res = scipy.optimize.minimize(
-        objective, np.zeros(x.shape[1]), jac=True, method="L-BFGS-B", options={"maxiter": max_iter}
-    )
+    def probabilities(w: np.ndarray) -> np.ndarray:
+        s = x @ w
+        e = np.exp(s - np.repeat(np.maximum.reduceat(s, starts), sizes))
+        return e / np.repeat(np.add.reduceat(e, starts), sizes)
+
+    def risk(w: np.ndarray, w0: np.ndarray) -> tuple[float, np.ndarray]:
+        # d/dw Σ p·J = Σ p·(J − E_p[J])·x within each list; the penalty pulls towards w0
+        p = probabilities(w)
+        gain = p * quality
+        expected = np.add.reduceat(gain, starts)
+        grad = x.T @ (gain - p * np.repeat(expected, sizes))
+        d = w - w0
+        return -float(expected.sum()) / n_lists + l2 * float(d @ d), -grad / n_lists + 2 * l2 * d
+
+    options = {"maxiter": max_iter}
+    w0 = np.zeros(x.shape[1])
+    res = scipy.optimize.minimize(objective, w0, jac=True, method="L-BFGS-B", options=options)
+    if target == "risk":
+        # non-convex, and its gradient fades where the softmax saturates: refined from the
+        # convex closest-target optimum, the penalty on the distance from it
+        start = np.asarray(res.x, dtype=float)
+        res = scipy.optimize.minimize(
+            risk, start, args=(start,), jac=True, method="L-BFGS-B", options=options
+        )
     w = np.asarray(res.x, dtype=float)
     names = tuple(sorted(vocab, key=vocab.__getitem__))
     meta: dict[str, Any] = {"lists": len(useful), "candidates": int(len(quality)), "l2": l2}
@@ -308,7 +342,10 @@ class Reranker:
     (:func:`envlex.model.choice.held_described`). ``verb_objects``: those that put the object
     in or on the place the verb names come first, for a known verb too
     (:func:`envlex.model.choice.verb_named_first`). ``by_kind``: the expected Jaccard counts
-    objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`).
+    objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`);
+    ``open_kinds``: only those of a category no description of the clause names.
+    ``changes_only``: the expected Jaccard compares what the candidates change in e_i (a
+    literal that holds already left out).
     ``target_first``: after number agreement, those that change something about what the
     on/in words name come first (:func:`envlex.model.choice.target_first`). ``hypotheses``:
     K > 0, only the K of highest score are the expected-Jaccard choice's choices.
@@ -326,6 +363,8 @@ class Reranker:
     target_first: bool = False
     hypotheses: int = 0
     relatives: float = 0.0
+    open_kinds: bool = False
+    changes_only: bool = False
 
     @cached_property
     def relatedness(self) -> VerbRelatedness:
@@ -377,8 +416,14 @@ class Reranker:
                 ]
             ordered = sorted(rescored, key=rank_order)
             if self.mbr:
+                named = frozenset(category_of(o) for o in (described or {}))
                 ordered = by_expected_jaccard(
-                    ordered, self.temperature, self.by_kind, self.hypotheses
+                    ordered,
+                    self.temperature,
+                    self.by_kind or self.open_kinds,
+                    self.hypotheses,
+                    named if self.open_kinds and not self.by_kind else frozenset(),
+                    env.atoms if self.changes_only else None,
                 )
         if self.verb_objects:
             ordered = verb_named_first(ordered, clause, env, described or {})

@@ -90,7 +90,7 @@ def _text_lists(task: tuple[int, int]) -> list[VerbList]:
     """The lists of text ``k`` of group ``g`` (``task = (g, k)``), each with its verb."""
     from envlex.language.lexical import verb_key
     from envlex.semantics.lexicon import training_instances
-    from envlex.world.outcome import f_beta, jaccard
+    from envlex.world.outcome import changes, f_beta, jaccard
 
     g, k = task
     examples, lexicon, stats, sources = _LISTS["groups"][g]
@@ -130,6 +130,7 @@ def _text_lists(task: tuple[int, int]) -> list[VerbList]:
                 tuple(indicators(ctx, c.form, c.source)),
                 jaccard(c.form.postcondition, t.postcondition),
                 f_beta(c.form.postcondition, t.postcondition, 2.0),
+                jaccard(changes(c.form.postcondition, t.before.atoms), t.postcondition),
             )
             for c in ranked
         ]

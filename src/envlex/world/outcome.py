@@ -8,9 +8,10 @@ for both.
 from __future__ import annotations
 
 from collections.abc import Hashable, Iterable, Sequence
+from collections.abc import Set as AbstractSet
 
 from envlex.world.action import Action
-from envlex.world.environment import Atom, Environment
+from envlex.world.environment import Atom, Environment, Literal
 
 
 def levenshtein(a: Sequence[Hashable], b: Sequence[Hashable]) -> int:
@@ -45,6 +46,12 @@ def jaccard(a: Iterable[Hashable], b: Iterable[Hashable]) -> float:
     if not union:
         return 1.0
     return len(sa & sb) / len(union)
+
+
+def changes(post: Iterable[Literal], atoms: AbstractSet[Atom]) -> frozenset[Literal]:
+    """The literals of a postcondition that do not hold yet in ``atoms``: what it changes
+    (a literal that holds already asks the plan for nothing)."""
+    return frozenset(lit for lit in post if (lit.atom in atoms) != lit.positive)
 
 
 def f_beta(predicted: Iterable[Hashable], gold: Iterable[Hashable], beta: float) -> float:
