@@ -282,18 +282,18 @@ def fit(
         e = np.exp(s - np.repeat(np.maximum.reduceat(s, starts), sizes))
         return e / np.repeat(np.add.reduceat(e, starts), sizes)
 
-    def risk(w: np.ndarray, w0: np.ndarray) -> tuple[float, np.ndarray]:
-        # d/dw Σ p·J = Σ p·(J − E_p[J])·x within each list; the penalty pulls towards w0
+    def risk(w: np.ndarray, anchor: np.ndarray) -> tuple[float, np.ndarray]:
+        # d/dw Σ p·J = Σ p·(J − E_p[J])·x within each list; the penalty pulls towards anchor
         p = probabilities(w)
         gain = p * quality
         expected = np.add.reduceat(gain, starts)
         grad = x.T @ (gain - p * np.repeat(expected, sizes))
-        d = w - w0
+        d = w - anchor
         return -float(expected.sum()) / n_lists + l2 * float(d @ d), -grad / n_lists + 2 * l2 * d
 
     options = {"maxiter": max_iter}
-    w0 = np.zeros(x.shape[1])
-    res = scipy.optimize.minimize(objective, w0, jac=True, method="L-BFGS-B", options=options)
+    zero = np.zeros(x.shape[1])
+    res = scipy.optimize.minimize(objective, zero, jac=True, method="L-BFGS-B", options=options)
     if target == "risk":
         # non-convex, and its gradient fades where the softmax saturates: refined from the
         # convex closest-target optimum, the penalty on the distance from it
