@@ -316,3 +316,39 @@ def test_the_envlex_system_merges_only_open_kinds_by_default(demo_model_file) ->
     off["envlex"] = {**off.get("envlex", {}), "mbr_open_kinds": False, "mbr_changes": True}
     rerank = Pipeline.from_config(off, model=demo_model_file).system().comp.rerank
     assert isinstance(rerank, Reranker) and not rerank.open_kinds and rerank.changes_only
+
+
+def test_undone_last_puts_the_forms_that_undo_what_the_word_asks_last() -> None:
+    """"Put the ice cream in the fridge" where it is in already: taking it out, alone or
+    onto the table, goes last; the walk stays. Moving it from one table of "the table" to
+    another, or the kettle to another burner of "the stove", undoes nothing."""
+    from envlex.model.choice import undone_last
+
+    fridge = Clause(
+        "put",
+        (Description("ice cream", "cream"), Description("fridge", "fridge")),
+        (Relation(0, 1, "in"),),
+    )
+    described = {"IceCream_1": "d0", "Fridge": "d1"}
+    out_ = _scored("!(In IceCream_1 Fridge)", 1.0)
+    table = _scored("(On IceCream_1 Table_1) & !(In IceCream_1 Fridge)", 0.8)
+    walk = _scored("(Near Robot Fridge)", 0.5)
+    assert [c.form for c in undone_last([out_, table, walk], fridge, described)] == [
+        walk.form, out_.form, table.form,
+    ]  # fmt: skip
+    on = Clause(
+        "put", (Description("beer", "beer"), Description("table", "table")), (Relation(0, 1, "on"),)
+    )
+    moved = _scored("(On Beer_1 SnackTable_2) & !(On Beer_1 SnackTable_1)", 1.0)
+    lifted = _scored("!(On Beer_1 SnackTable_1)", 0.9)
+    ranked = [moved, lifted, walk]
+    out = undone_last(ranked, on, {"Beer_1": "d0", "SnackTable_1": "d1"})
+    assert [c.form for c in out] == [moved.form, walk.form, lifted.form]
+    stove = Clause(
+        "put", (Description("pot", "pot"), Description("stove", "stove")), (Relation(0, 1, "on"),)
+    )
+    burner = _scored("(On Kettle StoveFire_3) & !(On Kettle StoveFire_1)", 1.0)
+    off = _scored("!(On Kettle StoveFire_1)", 0.9)
+    out = undone_last([off, burner], stove, {"Kettle": "d0", "Stove": "d1"})
+    assert [c.form for c in out] == [burner.form, off.form]
+    assert undone_last([off, walk], Clause("take", (Description("pot", "pot"),)), {}) == [off, walk]

@@ -387,6 +387,7 @@ def new_verb_report(
     if ranker and model.ranker is not None and model.ranker.unseen is not None:
         unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)
     rerank = protocol_reranker(model.ranker, parts) if ranker and model.ranker else None
+    cfg = replace(cfg, follow_burners=ranker and parts.follow_burners)  # as the system
     report = run_protocol(
         cases,
         verbs,

@@ -41,8 +41,12 @@ def dev_setup(
     weights = model.weights if variant_weights == "full" else model.weights_no_env
     if ranker and model.ranker is None:
         raise InputError("the dev model has no sparse ranker (retrain it)")
-    if ranker and model.ranker is not None:  # as make_envlex_system searches for a new verb
-        cfg = replace(cfg, search_expand=model.ranker.search_expand)
+    if ranker and model.ranker is not None:  # its lists, as make_envlex_system searches
+        cfg = replace(
+            cfg,
+            search_expand=model.ranker.search_expand,
+            follow_burners=model.ranker.follow_burners,
+        )
     return model, comp_factory(grounder), cfg, seed, fit, dev, weights
 
 
@@ -61,6 +65,7 @@ def protocol_reranker(ranker: SparseRanker, parts: EnvlexParts) -> Reranker:
         relatives=parts.relative_ranking,
         open_kinds=parts.mbr_open_kinds,
         changes_only=parts.mbr_changes,
+        undone_last=parts.undone_last,
     )
 
 
@@ -77,6 +82,8 @@ def choice_meta(rerank: Reranker | None, parts: EnvlexParts, ranker: bool) -> di
         "relation_first": rerank is not None and rerank.relation_first,
         "number_agreement": rerank is not None and rerank.agree_number,
         "hold_described": rerank is not None and rerank.hold_described,
+        "undone_last": rerank is not None and rerank.undone_last,
+        "follow_burners": ranker and parts.follow_burners,
         "compounds": ranker and parts.compounds,
         "synonyms": synonym_score(parts, ranker),
     }

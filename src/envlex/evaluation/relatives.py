@@ -220,6 +220,7 @@ def relative_report(
     if ranker and parts.compounds:
         cases = [compounded(c) for c in cases]
     rerank = protocol_reranker(model.ranker, parts) if ranker and model.ranker else None
+    cfg = replace(cfg, follow_burners=ranker and parts.follow_burners)  # as the system
     if rerank is not None:
         comp = replace(comp, rerank=rerank)
     if backoff:

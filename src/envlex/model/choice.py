@@ -259,6 +259,43 @@ def held_described(
     return _stable_by(ranked, [other(c) for c in ranked])
 
 
+def undone_last(
+    ranked: Sequence[Scored], clause: Clause, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that undo what an on/in word asks last (in their order
+    otherwise): "put the ice cream *in* the fridge", where it is in the fridge already, must
+    not take it out (``!(In IceCream_1 Fridge)``). A candidate undoes it when it takes the
+    word's first object off or out of the second (or a part of it: a burner of "the stove")
+    and does not put it on or in another of that kind (or a part of one): moving it from one
+    table of "the table" to another, or to another burner, does not undo it. Unchanged when
+    every candidate or none does."""
+    asked = [
+        t[1]
+        for t in relation_pairs(clause, by_description(described).get)
+        if t is not None and t[0] in PLACING and t[1][0] != t[1][1]
+    ]
+    if not asked:
+        return list(ranked)
+
+    def at(x: str, place: str) -> bool:
+        return x == place or part_of(x, place)
+
+    def alike(x: str, place: str) -> bool:
+        return at(x, place) or category_of(x) == category_of(place)
+
+    def undoes(c: Scored) -> bool:
+        placing = [lit for lit in c.form.postcondition if lit.atom.pred in PLACING]
+        for obj, place in asked:
+            mine = [lit for lit in placing if lit.atom.args[0] == obj]
+            if any(not lit.positive and at(lit.atom.args[1], place) for lit in mine) and not any(
+                lit.positive and alike(lit.atom.args[1], place) for lit in mine
+            ):
+                return True
+        return False
+
+    return _stable_by(ranked, [undoes(c) for c in ranked])
+
+
 def by_description(described: Mapping[str, str]) -> dict[int, str]:
     """:func:`~envlex.model.features.described_objects`' answer by description: k → the
     best object of description k."""

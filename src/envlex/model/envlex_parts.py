@@ -51,6 +51,12 @@ class EnvlexParts:
     compounds: bool = True
     # candidates that end holding a graspable object the text does not name last
     hold_described: bool = True
+    # candidates that undo what the on/in words ask ("put the ice cream in the fridge":
+    # take it out) last
+    undone_last: bool = True
+    # a form's burner states follow the pot: "turn on the stove" lights the burner the text
+    # put the kettle on (semantics/burners.py)
+    follow_burners: bool = True
     # a verb that names a place ("bin the chips", "microwave it"): the search looks there,
     # and forms putting the object there come first
     verb_objects: bool = True
@@ -121,6 +127,8 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-number": "number_agreement",
     "envlex-compounds": "compounds",
     "envlex-hold": "hold_described",
+    "envlex-undone": "undone_last",
+    "envlex-burners": "follow_burners",
     "envlex-verb-objects": "verb_objects",
     "envlex-anaphora": "anaphora_mentions",
     "envlex-synonyms": "synonyms",
@@ -152,6 +160,8 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "number_agreement": "number agreement",
         "compounds": "compound descriptions",
         "hold_described": "holding only what the text names",
+        "undone_last": "undoing what the words ask last",
+        "follow_burners": "burners that follow the pot",
         "verb_objects": "verbs that name a place",
         "anaphora_mentions": "anaphora by mention",
         "synonyms": "reading a new verb as its synonym",

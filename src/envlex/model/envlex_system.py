@@ -235,6 +235,7 @@ def make_envlex_system(
             chosen.relative_ranking,
             open_kinds=chosen.mbr_open_kinds,
             changes_only=chosen.mbr_changes,
+            undone_last=chosen.undone_last,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
@@ -242,6 +243,8 @@ def make_envlex_system(
         system.config = replace(system.config, search_named=True)
     if chosen.anaphora_mentions:
         system.config = replace(system.config, mention_recency=True)
+    if chosen.follow_burners:
+        system.config = replace(system.config, follow_burners=True)
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):
         system.comp.skip = AbsentObject(grounder)
     reading = SynonymReading(system.lexicon, chosen.synonym_min) if chosen.synonyms else None

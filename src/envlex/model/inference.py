@@ -45,12 +45,9 @@ from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_left
 from envlex.protocols import Grounder, Lexicon, Planner, Simulator
+from envlex.semantics.burners import form_following_burners, instantiating
 from envlex.semantics.instantiate import InstantiationResult, ValidMemo, instantiate
-from envlex.semantics.logical_form import (
-    LexicalEntry,
-    LogicalForm,
-    Postcondition,
-)
+from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition
 from envlex.semantics.plausibility import TRIMMED, trimmed
 from envlex.semantics.search import SearchResult, canonical_form, referred_objects, search
 from envlex.world.action import Action
@@ -93,6 +90,9 @@ class InferenceConfig:
     # the most recent, its first description's last: "grab a glass, fill it" means the glass
     # even when the chosen entry also grasped a plate after it
     mention_recency: bool = False
+    # a form's burner states follow the pot (semantics.burners; the envlex system's
+    # [envlex] follow_burners, not the paper's)
+    follow_burners: bool = False
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any] | None) -> InferenceConfig:
@@ -296,13 +296,16 @@ def _candidates(
         return described().keys()
 
     if cfg.use_lexicon:
+        inst = comp.instantiate
+        if cfg.follow_burners and inst is not None:  # a turn-off entry's burner moves first
+            inst = instantiating(inst, recent)
         score_lex = scorer("lexicon")
         shared: ValidMemo = {}  # valid mappings per body, for this clause's environment
         own = [(e, "lexicon", 0.0) for e in entries[: cfg.max_entries]]
         if not own and comp.extra_entries is not None:
             own = [(e, "backoff", off) for e, off in comp.extra_entries(clause)]
         for entry, source, offset in own:
-            res = comp.instantiate(  # type: ignore[misc]
+            res = inst(  # type: ignore[misc]
                 entry,
                 clause,
                 env,
@@ -346,6 +349,9 @@ def _candidates(
         )
         explored += int(res.explored)
         pool.extend((lf, "search", 0.0) for lf in res.forms)
+    if cfg.follow_burners:
+        touched = frozenset(recent)
+        pool = [(form_following_burners(lf, env, touched), s, o) for lf, s, o in pool]
     best: dict[frozenset, Scored] = {}
     for lf, source, offset in pool:
         vec = feats(lf, source)
@@ -408,17 +414,9 @@ def infer(
                 continue
             acted = True
             ranked, explored, approx, ground = candidates(
-                clause,
-                prev_clause,
-                st.env,
-                st.prev_form,
-                lexicon,
-                stats,
-                weights,
-                comp,
-                cfg,
+                clause, prev_clause, st.env, st.prev_form, lexicon, stats, weights, comp, cfg,
                 st.recent,
-            )
+            )  # fmt: skip
             calls, found = 0, 0
             outcomes: list[dict[str, str]] = []  # every planner answer, for the report
             for cand in ranked:

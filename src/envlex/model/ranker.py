@@ -32,6 +32,7 @@ from envlex.model.choice import (
     number_agreement,
     relation_first,
     target_first,
+    undone_last,
     verb_named_first,
 )
 from envlex.model.features import N_FEATURES
@@ -116,6 +117,11 @@ class SparseRanker:
         """Whether its lists were made with the expanded search for a verb the lexicon lacks
         (the envlex system then searches so)."""
         return bool(self.meta.get("search_expand", False))
+
+    @property
+    def follow_burners(self) -> bool:
+        """Whether its lists' burner states followed the pot (``[model] ranker_burners``)."""
+        return bool(self.meta.get("burners", False))
 
     @property
     def derived_roles(self) -> bool:
@@ -345,7 +351,8 @@ class Reranker:
     objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`);
     ``open_kinds``: only those of a category no description of the clause names.
     ``changes_only``: the expected Jaccard compares what the candidates change in e_i (a
-    literal that holds already left out).
+    literal that holds already left out). ``undone_last``: after number agreement, those
+    that undo what an on/in word asks go last (:func:`envlex.model.choice.undone_last`).
     ``target_first``: after number agreement, those that change something about what the
     on/in words name come first (:func:`envlex.model.choice.target_first`). ``hypotheses``:
     K > 0, only the K of highest score are the expected-Jaccard choice's choices.
@@ -365,6 +372,7 @@ class Reranker:
     relatives: float = 0.0
     open_kinds: bool = False
     changes_only: bool = False
+    undone_last: bool = False
 
     @cached_property
     def relatedness(self) -> VerbRelatedness:
@@ -431,6 +439,8 @@ class Reranker:
             ordered = held_described(ordered, env, described or {})
         if self.agree_number:
             ordered = number_agreement(ordered, clause, described or {})
+        if self.undone_last:
+            ordered = undone_last(ordered, clause, described or {})
         if self.target_first:
             ordered = target_first(ordered, clause, described or {})
         if self.relation_first:

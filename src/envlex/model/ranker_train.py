@@ -305,6 +305,7 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         names=tcfg.ranker_names,
         unseen_names=tcfg.ranker_unseen_names,
         asks=tcfg.ranker_asks,
+        burners=tcfg.ranker_burners,
     )
 
 
@@ -338,6 +339,7 @@ def train_ranker(
     names: bool = False,
     unseen_names: bool = False,
     asks: bool = False,
+    burners: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -358,7 +360,10 @@ def train_ranker(
     first (:data:`~envlex.model.ranker.TARGETS`); ``particles`` / ``unseen_particles``: the
     main / unseen-verb ranker weighs the particle family ``pt``; ``names`` /
     ``unseen_names``: the main / unseen-verb ranker weighs the object-name family ``nm``;
-    ``asks``: the main ranker weighs the asked-for family ``rq``.
+    ``asks``: the main ranker weighs the asked-for family ``rq``; ``burners``: the lists'
+    burner states follow the pot (``InferenceConfig.follow_burners``, the envlex system's
+    ``[envlex] follow_burners``), so the fit sees the forms of "turn off the stove" that,
+    grounded as learned, would change nothing.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -366,7 +371,7 @@ def train_ranker(
     unseen-verb ranker on that fold's lists with the verbs hidden).
     """
     k = max(1, folds)
-    cfg = replace(cfg, search_expand=search_expand)
+    cfg = replace(cfg, search_expand=search_expand, follow_burners=burners)
     folded = fold_groups(fit_examples, k, hidden=True)  # each fold's lexicon counted once
     sources = known_groups(folded)
     sources.append((list(tune_examples), lexicon, stats, None))
@@ -383,6 +388,7 @@ def train_ranker(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
         relations=relations, verb_roles=verb_roles, particles=particles, names=names, asks=asks,
+        burners=burners,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))

@@ -112,6 +112,7 @@ class TrainConfig:
     ranker_names: bool = True  # nm: which of several alike objects, main / unseen ranker
     ranker_unseen_names: bool = True
     ranker_asks: bool = False  # rq: does what the on/in words and descriptions ask (main)
+    ranker_burners: bool = True  # its lists' burner states follow the pot (follow_burners)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -200,8 +201,7 @@ def train_model(
 ) -> Model:
     """Lexicon and statistics from ``fit_examples``, CRF weights from ``tune_examples``.
 
-    ``comp.grounder`` must already be fit (on the fit split). ``config`` is the ``[model]``
-    table.
+    ``comp.grounder`` must already be fit (on the fit split); ``config``: the ``[model]`` table.
     """
     from envlex.semantics.lexicon import induce_lexicon, training_instances
 

@@ -57,3 +57,24 @@ def _switches(objects: tuple[ObjectInfo, ...]) -> Mapping[str, tuple[Switch, ...
         for name in dict.fromkeys((part, host, device, *([lit] if lit in affs else []))):
             out.setdefault(name, []).append(sw)
     return {k: tuple(v) for k, v in out.items()}
+
+
+def burners_of(env: Environment) -> Mapping[str, tuple[str, str]]:
+    """Each burner of ``env`` (``StoveFire_3``) → the device and the state its knob sets on it
+    (``("Stove", "StoveFire3")``), read off the same wiring as :func:`switches_of`."""
+    return _LAST_BURNERS.get((env.objects,), lambda: _burners(env))
+
+
+_LAST_BURNERS: LastByIdentity[Mapping[str, tuple[str, str]]] = LastByIdentity()
+
+
+def _burners(env: Environment) -> Mapping[str, tuple[str, str]]:
+    out: dict[str, tuple[str, str]] = {}
+    for sws in switches_of(env).values():
+        for sw in sws:
+            burner = re.fullmatch(r"(\w+Fire)(\d+)", sw.state)
+            lit = f"{burner.group(1)}_{burner.group(2)}" if burner else ""
+            if sw.kind == "knob" and lit in env.names:
+                out[lit] = (sw.device, sw.state)
+    return out
+
