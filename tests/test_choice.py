@@ -352,3 +352,28 @@ def test_undone_last_puts_the_forms_that_undo_what_the_word_asks_last() -> None:
     out = undone_last([off, burner], stove, {"Kettle": "d0", "Stove": "d1"})
     assert [c.form for c in out] == [burner.form, off.form]
     assert undone_last([off, walk], Clause("take", (Description("pot", "pot"),)), {}) == [off, walk]
+
+
+def test_against_particle_last_keeps_turn_off_from_lighting_a_burner() -> None:
+    """"Turn off the stove": forms that light a burner (here the one that also turns burner 1
+    off) go after those that only switch off; "turn on" the other way round; a door's state
+    is no appliance running, and a clause without "on" or "off" is left alone."""
+    from envlex.model.choice import against_particle_last
+
+    stove = (Description("stove", "stove"),)
+    off = Clause("turn", stove, particles=("off",))
+    mixed = _scored("(state Stove StoveFire4) & !(state Stove StoveFire1)", 1.0)
+    lit = _scored("(Near Robot Stove) & (state Stove StoveFire4)", 0.9)
+    out_ = _scored("!(state Stove StoveFire1)", 0.5)
+    door = _scored("(state Microwave DoorIsOpen)", 0.4)
+    ranked = [mixed, lit, out_, door]
+    assert [c.form for c in against_particle_last(ranked, off)] == [
+        out_.form, door.form, mixed.form, lit.form,
+    ]  # fmt: skip
+    on = Clause("turn", stove, particles=("on",))
+    assert [c.form for c in against_particle_last(ranked, on)] == [
+        lit.form, door.form, mixed.form, out_.form,
+    ]  # fmt: skip
+    assert against_particle_last(ranked, Clause("turn", stove)) == ranked
+    both = Clause("turn", stove, particles=("on", "off"))
+    assert against_particle_last(ranked, both) == ranked

@@ -66,6 +66,7 @@ def protocol_reranker(ranker: SparseRanker, parts: EnvlexParts) -> Reranker:
         open_kinds=parts.mbr_open_kinds,
         changes_only=parts.mbr_changes,
         undone_last=parts.undone_last,
+        particle_last=parts.particle_last,
     )
 
 
@@ -83,6 +84,7 @@ def choice_meta(rerank: Reranker | None, parts: EnvlexParts, ranker: bool) -> di
         "number_agreement": rerank is not None and rerank.agree_number,
         "hold_described": rerank is not None and rerank.hold_described,
         "undone_last": rerank is not None and rerank.undone_last,
+        "particle_last": rerank is not None and rerank.particle_last,
         "follow_burners": ranker and parts.follow_burners,
         "compounds": ranker and parts.compounds,
         "synonyms": synonym_score(parts, ranker),

@@ -29,7 +29,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from envlex.language.verbs import clause_particles
 from envlex.model.features import relation_pairs
+from envlex.model.indicators import powered
 from envlex.model.scored import Scored, rank_order
 from envlex.semantics.search import plural, verb_named
 from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of, part_of
@@ -294,6 +296,27 @@ def undone_last(
         return False
 
     return _stable_by(ranked, [undoes(c) for c in ranked])
+
+
+def against_particle_last(ranked: Sequence[Scored], clause: Clause) -> list[Scored]:
+    """``ranked`` with the candidates that switch an appliance the other way than the verb's
+    particle says last (in their order otherwise): for "turn *off* the stove" the forms that
+    light a burner or switch anything on (a state only a knob or button sets, not a door's:
+    :func:`~envlex.model.indicators.powered`), for "turn *on*" those that switch something
+    off. Unchanged without "on" or "off" (or with both), or when every candidate or none
+    does."""
+    particles = set(clause_particles(clause)) & {"on", "off"}
+    if len(particles) != 1:
+        return list(ranked)
+    on = "on" in particles
+
+    def against(c: Scored) -> bool:  # a powered state switched the other way
+        return any(
+            lit.atom.pred == "state" and lit.positive != on and powered(lit.atom.args[-1])
+            for lit in c.form.postcondition
+        )
+
+    return _stable_by(ranked, [against(c) for c in ranked])
 
 
 def by_description(described: Mapping[str, str]) -> dict[int, str]:

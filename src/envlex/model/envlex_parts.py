@@ -57,6 +57,9 @@ class EnvlexParts:
     # a form's burner states follow the pot: "turn on the stove" lights the burner the text
     # put the kettle on (semantics/burners.py)
     follow_burners: bool = True
+    # candidates that switch an appliance the other way than "on" / "off" says last ("turn
+    # off the stove": lighting a burner)
+    particle_last: bool = False
     # a verb that names a place ("bin the chips", "microwave it"): the search looks there,
     # and forms putting the object there come first
     verb_objects: bool = True

@@ -236,6 +236,7 @@ def make_envlex_system(
             open_kinds=chosen.mbr_open_kinds,
             changes_only=chosen.mbr_changes,
             undone_last=chosen.undone_last,
+            particle_last=chosen.particle_last,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)

@@ -27,6 +27,7 @@ import numpy as np
 
 from envlex.language.verbs import VerbRelatedness, clause_particles
 from envlex.model.choice import (
+    against_particle_last,
     by_expected_jaccard,
     held_described,
     number_agreement,
@@ -352,7 +353,9 @@ class Reranker:
     ``open_kinds``: only those of a category no description of the clause names.
     ``changes_only``: the expected Jaccard compares what the candidates change in e_i (a
     literal that holds already left out). ``undone_last``: after number agreement, those
-    that undo what an on/in word asks go last (:func:`envlex.model.choice.undone_last`).
+    that undo what an on/in word asks go last (:func:`envlex.model.choice.undone_last`);
+    ``particle_last``: then those that switch an appliance the other way than "on" or "off"
+    says (:func:`envlex.model.choice.against_particle_last`).
     ``target_first``: after number agreement, those that change something about what the
     on/in words name come first (:func:`envlex.model.choice.target_first`). ``hypotheses``:
     K > 0, only the K of highest score are the expected-Jaccard choice's choices.
@@ -373,6 +376,7 @@ class Reranker:
     open_kinds: bool = False
     changes_only: bool = False
     undone_last: bool = False
+    particle_last: bool = False
 
     @cached_property
     def relatedness(self) -> VerbRelatedness:
@@ -441,6 +445,8 @@ class Reranker:
             ordered = number_agreement(ordered, clause, described or {})
         if self.undone_last:
             ordered = undone_last(ordered, clause, described or {})
+        if self.particle_last:
+            ordered = against_particle_last(ordered, clause)
         if self.target_first:
             ordered = target_first(ordered, clause, described or {})
         if self.relation_first:
