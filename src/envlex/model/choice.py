@@ -141,14 +141,21 @@ def relation_targets(
     """Per on/in relation word of ``clause`` between two described objects (``described``:
     object → ``d<k>``, the best object of description k), the literal it asks for, unless it
     holds in ``env`` already: "put the syrup *in* the fridge" → ``(In Syrup_1 Fridge)``."""
-    out = []
-    for target in relation_pairs(clause, by_description(described).get):
-        if target is None or target[0] not in PLACING or target[1][0] == target[1][1]:
-            continue
-        atom = Atom(*target)
-        if atom not in env.atoms:
-            out.append(Literal(atom))
-    return out
+    atoms = (Atom(pred, pair) for pred, pair in placing_pairs(clause, described))
+    return [Literal(atom) for atom in atoms if atom not in env.atoms]
+
+
+def placing_pairs(
+    clause: Clause, described: Mapping[str, str]
+) -> list[tuple[str, tuple[str, str]]]:
+    """Per on/in word of ``clause`` between two described objects (``described``: object →
+    ``d<k>``), its predicate and the two objects: "put the syrup *in* the fridge" →
+    ``("In", ("Syrup_1", "Fridge"))``; a word linking an object to itself is left out."""
+    return [
+        t
+        for t in relation_pairs(clause, by_description(described).get)
+        if t is not None and t[0] in PLACING and t[1][0] != t[1][1]
+    ]
 
 
 def relation_first(
@@ -165,8 +172,7 @@ def relation_first(
 def relation_objects(clause: Clause, described: Mapping[str, str]) -> frozenset[str]:
     """The objects the clause's on/in words put something on or in (the best object of the
     description after the word): "put the ramen on the table" → ``{Counter_1}``."""
-    pairs = relation_pairs(clause, by_description(described).get)
-    return frozenset(t[1][1] for t in pairs if t and t[0] in PLACING and t[1][0] != t[1][1])
+    return frozenset(pair[1] for _, pair in placing_pairs(clause, described))
 
 
 def target_first(
@@ -271,11 +277,7 @@ def undone_last(
     and does not put it on or in another of that kind (or a part of one): moving it from one
     table of "the table" to another, or to another burner, does not undo it. Unchanged when
     every candidate or none does."""
-    asked = [
-        t[1]
-        for t in relation_pairs(clause, by_description(described).get)
-        if t is not None and t[0] in PLACING and t[1][0] != t[1][1]
-    ]
+    asked = [pair for _, pair in placing_pairs(clause, described)]
     if not asked:
         return list(ranked)
 

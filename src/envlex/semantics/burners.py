@@ -50,6 +50,12 @@ def _held(
     }
 
 
+def _by_state(burners: Mapping[str, tuple[str, str]]) -> dict[tuple[str, ...], str]:
+    """:func:`~envlex.world.switches.burners_of`'s map turned round: a state atom's
+    arguments (``("Stove", "StoveFire3")``) → its burner."""
+    return {args: b for b, args in burners.items()}
+
+
 def _pairs(old: Iterable[str], new: Iterable[str]) -> dict[str, str]:
     return dict(zip(sorted(old), new, strict=False))
 
@@ -62,13 +68,12 @@ def burner_renaming(
     burners = burners_of(env)
     if not burners:
         return {}
-    state_of = {b: ("state", d, s) for b, (d, s) in burners.items()}
-    burner_of = {v: b for b, v in state_of.items()}
-    lit_env = {b for b, (d, s) in burners.items() if Atom("state", (d, s)) in env.atoms}
+    lit_env = {b for b, args in burners.items() if Atom("state", args) in env.atoms}
+    by_state = _by_state(burners)
     switched = {
-        (lit.positive, burner_of[key])
+        (lit.positive, by_state[lit.atom.args])
         for lit in post
-        if (key := (lit.atom.pred, *lit.atom.args)) in burner_of
+        if lit.atom.pred == "state" and lit.atom.args in by_state
     }
     if not switched:
         return {}
@@ -94,14 +99,14 @@ def follow_burners(
     if not moved:
         return post
     burners = burners_of(env)
+    by_state = _by_state(burners)
     out: set[Literal] = set()
     for lit in post:
         a = lit.atom
-        if a.pred == "state" and len(a.args) == 2:
-            b = next((b for b, v in burners.items() if v == a.args and b in moved), None)
-            if b is not None:
-                out.add(shared_literal("state", burners[moved[b]], lit.positive))
-                continue
+        b = by_state.get(a.args) if a.pred == "state" else None
+        if b in moved:
+            out.add(shared_literal("state", burners[moved[b]], lit.positive))
+            continue
         if a.pred == "Near" and a.args[0] == ROBOT and a.args[1] in moved:
             out.add(shared_literal("Near", (ROBOT, moved[a.args[1]]), lit.positive))
             continue
@@ -134,12 +139,12 @@ def entry_following_burners(
     burners = burners_of(env)
     if not burners or any(o in burners for _, o in entry.anchoring):
         return entry
-    by_state = {s: (d, s) for d, s in burners.values()}
+    args_of = {s: (d, s) for d, s in burners.values()}  # a state name → its atom's arguments
     # the body's burner literals over the burners' own device, as a postcondition would say
     ground = frozenset(
-        shared_literal("state", by_state[lit.atom.args[1]], lit.positive)
+        shared_literal("state", args_of[lit.atom.args[1]], lit.positive)
         for lit in entry.body
-        if lit.atom.pred == "state" and lit.atom.args[1] in by_state
+        if lit.atom.pred == "state" and lit.atom.args[1] in args_of
     )
     moved = burner_renaming(ground, env, recent) if ground else {}
     if not moved:
