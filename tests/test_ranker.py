@@ -287,18 +287,48 @@ def test_families_dropped_by_the_switches() -> None:
     from envlex.model.ranker_train import _dropped
 
     every = (True,) * 8
-    assert _dropped(*every, asks=True) == ()
-    assert _dropped(*every) == ("rq",)
-    assert _dropped(True, True, True, True, True, True, True, asks=True) == ("nm",)
-    assert _dropped(True, True, True, True, True, True, names=True) == ("pt", "rq")
-    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt", "nm", "rq")
-    assert _dropped(False, *every[1:], asks=True) == ("rg",)
-    assert _dropped(True, False, True, True, True, True, True, True) == ("ws", "rq")
-    assert _dropped(True, True, True, True, True, particles=True, names=True) == ("vr", "rq")
-    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == ("rw", "nm", "rq")
-    assert _dropped(False, False, False) == (
-        "rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq"
+    assert _dropped(*every, asks=True, kinds=True) == ()
+    assert _dropped(*every, kinds=True) == ("rq",)
+    assert _dropped(*every, asks=True) == ("dk",)
+    assert _dropped(True, True, True, True, True, True, True, asks=True, kinds=True) == ("nm",)
+    assert _dropped(True, True, True, True, True, True, names=True) == ("pt", "rq", "dk")
+    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt", "nm", "rq", "dk")
+    assert _dropped(False, *every[1:], asks=True, kinds=True) == ("rg",)
+    assert _dropped(True, False, True, True, True, True, True, True, kinds=True) == ("ws", "rq")
+    assert _dropped(True, True, True, True, True, particles=True, names=True) == (
+        "vr", "rq", "dk"
     )  # fmt: skip
+    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == (
+        "rw", "nm", "rq", "dk"
+    )  # fmt: skip
+    assert _dropped(False, False, False) == (
+        "rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq", "dk"
+    )  # fmt: skip
+
+
+def test_kind_indicators_pair_what_a_description_grounds_to_with_each_mapped_kind() -> None:
+    """dk: the category of each described object × the category of each object a candidate
+    maps, so that "the kettle", "the pot" and "it", grounded to one kettle, fire the same
+    indicators where ``hc`` names their words; none when the ranker skips the family, and
+    a category never counts as a verb when a protocol hides one."""
+    env = kitchen()
+    form = lf("(On Kettle StoveFire_3) & (Near Robot StoveFire_3)")
+    fired = []
+    for head in ("kettle", "pot", "it"):
+        put = Clause("put", (Description(head, head), Description("stove", "stove")), (),
+                     f"put the {head} on the stove")  # fmt: skip
+        ctx = rank_context(put, None, env.atoms, {"Kettle": "d0", "Stove": "d1"})
+        names = indicators(ctx, form, "search")
+        fired.append(sorted(n for n in names if n.startswith("dk|")))
+        assert f"hc|{head}|Kettle" in names
+        assert not any(n.startswith("dk|") for n in indicators(ctx, form, "x", frozenset({"dk"})))
+    assert fired[0] == fired[1] == fired[2]
+    assert {"dk|Kettle|Kettle", "dk|Kettle|StoveFire", "dk|Stove|StoveFire"} <= set(fired[0])
+    ranker = SparseRanker(np.zeros(N_FEATURES), ("dk|put|Cup", "va|put|x"), np.ones(2))
+    assert list(ranker.without_verb("put").sparse) == [1.0, 0.0]
+    from envlex.model.train import TrainConfig
+
+    assert TrainConfig().ranker_kinds and TrainConfig().ranker_unseen_kinds
 
 
 def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -> None:

@@ -44,6 +44,8 @@ class EnvlexParts:
     relation_target: bool = False
     # a clause whose object is a kind of thing this home lacks ("grab the remote") is skipped
     skip_absent: bool = True
+    # a verb whose training clauses never changed anything ("wait") is carried out as nothing
+    idle_verbs: bool = True
     # candidates with more objects of a described kind than the text names ("take the book":
     # both books) last
     number_agreement: bool = True
@@ -127,6 +129,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-mbr": "mbr",
     "envlex-open-kinds": "mbr_open_kinds",
     "envlex-absent": "skip_absent",
+    "envlex-idle": "idle_verbs",
     "envlex-number": "number_agreement",
     "envlex-compounds": "compounds",
     "envlex-hold": "hold_described",
@@ -160,6 +163,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "mbr": "the expected-Jaccard choice",
         "mbr_open_kinds": "alike objects the text leaves open as one",
         "skip_absent": "skipping what the home lacks",
+        "idle_verbs": "doing nothing for verbs never demonstrated with a change",
         "number_agreement": "number agreement",
         "compounds": "compound descriptions",
         "hold_described": "holding only what the text names",

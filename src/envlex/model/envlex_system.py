@@ -25,6 +25,8 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   (:func:`envlex.model.choice.target_first`; off: both lost on the development folds);
 * ``skip_absent`` — a clause whose first description names a kind of thing the home lacks
   is not carried out (:class:`AbsentObject`; on);
+* ``idle_verbs`` — a clause of a verb whose training clauses never changed anything ("wait")
+  is carried out as nothing (:class:`IdleVerb`, :mod:`envlex.semantics.idle`; on);
 * ``number_agreement`` — with the sparse ranker, candidates that involve more objects of a
   described kind than the text names go last (:func:`envlex.model.choice.number_agreement`;
   on: neutral on the development split, and "take the book" takes one book);
@@ -82,6 +84,7 @@ from envlex.planning.shaping import LEARNED_STYLE, RELEASE_UNASKED
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution
 from envlex.protocols import Grounder, Planner, Simulator
 from envlex.semantics.backoff import BackoffEntries, VerbBackoff
+from envlex.semantics.idle import idle_reason
 from envlex.semantics.logical_form import LogicalForm
 from envlex.semantics.synonyms import SynonymReading
 from envlex.world.environment import Environment
@@ -168,6 +171,21 @@ class AbsentObject:
         return f'there is no "{text}" here (no object\'s name, state or WordNet sense matches it)'
 
 
+@dataclass(frozen=True)
+class IdleVerb:
+    """``Components.skip``: a clause whose verb the training texts never carried out with a
+    change (:func:`envlex.semantics.idle.idle_reason`) is carried out as nothing, after the
+    ``then`` test (``absent``, when given), whose reason comes first."""
+
+    counts: Mapping[str, int]
+    then: AbsentObject | None = None
+
+    def __call__(self, clause: Clause, env: Environment) -> str:
+        """Why ``clause`` is skipped in ``env``, or ``""``."""
+        why = self.then(clause, env) if self.then is not None else ""
+        return why or idle_reason(clause.verb, self.counts)
+
+
 def learned_shaping(configured: tuple[str, ...]) -> tuple[str, ...]:
     """The envlex system's plan shaping: the learned style in place of the hand steps, after
     :data:`~envlex.planning.eliminate.ELIMINATE_ACTIONS` and before
@@ -248,6 +266,9 @@ def make_envlex_system(
         system.config = replace(system.config, follow_burners=True)
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):
         system.comp.skip = AbsentObject(grounder)
+    if chosen.idle_verbs:
+        absent = system.comp.skip if isinstance(system.comp.skip, AbsentObject) else None
+        system.comp.skip = IdleVerb(dict(model.meta.get("idle_verbs") or {}), absent)
     reading = SynonymReading(system.lexicon, chosen.synonym_min) if chosen.synonyms else None
     if chosen.compounds or reading is not None:
         system.rewrite = Reading(chosen.compounds, reading)

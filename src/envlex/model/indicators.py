@@ -10,6 +10,10 @@ words and the current environment (:class:`RankContext`); a family is a name's p
 * ``near`` verb × "only walks up to things" (every literal a ``Near``);
 * ``env`` verb × abstract literal × whether it already holds in e_i (a no-op literal);
 * ``hc`` description head × category of a mapped object (``cup|Mug``);
+* ``dk`` category of a described object × category of a mapped object (``Kettle|StoveFire``):
+  what ``hc`` learns of a word, learned of the kind of thing the word grounds to, so that
+  "the kettle", "the pot" and "it" share what the texts taught about one of them (both
+  rankers: ``[model] ranker_kinds`` and ``ranker_unseen_kinds``; docs/model.md);
 * ``pv`` previous verb × verb × abstract literal;
 * ``rg`` a literal of the postcondition over the objects' roles in the clause
   (``+In(d0,d1)``: the first description's object into the second's; ``-Grasping(R,o)``: let
@@ -64,7 +68,7 @@ from __future__ import annotations
 
 import re
 from collections import Counter, defaultdict
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -78,7 +82,7 @@ from envlex.world.naming import is_switch_state
 #: The indicator families (the prefixes of the indicator names).
 FAMILIES: tuple[str, ...] = (
     "va", "vc", "vp", "vn", "vs", "near", "env", "hc", "pv", "rg", "ws", "wp", "lx", "rw", "vr",
-    "pt", "nm", "rq",
+    "pt", "nm", "rq", "dk",
 )  # fmt: skip
 
 
@@ -224,7 +228,7 @@ def _derived_role(obj: str, ctx: RankContext) -> str:
 #: The families a ranker may be fit without (``[model]`` switches): only they are skipped
 #: when scoring with a ranker that has none of their names.
 OPTIONAL_FAMILIES: frozenset[str] = frozenset(
-    {"rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq"}
+    {"rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq", "dk"}
 )
 
 
@@ -250,9 +254,12 @@ def indicators(
     out.extend(f"vc|{v}|{_categorical(lit)}" for lit in post)
     if post and all(lit.atom.pred == "Near" for lit in post):
         out.append(f"near|{v}")
+    kinds = sorted({category_of(o) for o in ctx.described})
     for o in form.objects:
         cat = category_of(o)
         out.extend(f"hc|{h}|{cat}" for h in ctx.heads)
+        if "dk" not in skip:
+            out.extend(f"dk|{k}|{cat}" for k in kinds)
     lx = "lx" not in skip and bool(ctx.classes)
     wanted = lx or not {"rg", "vr"} <= skip
     roles = [_role(lit, ctx) for lit in post] if wanted else []
@@ -269,14 +276,13 @@ def indicators(
     if "pt" not in skip:
         out.extend(_particle_indicators(ctx.particles, post))
     if "nm" not in skip:
-        kinds = {category_of(o) for o in ctx.described}
         out.extend(f"nm|{_shown(lit, str)}" for lit in post if _numbered(lit, kinds))
     if "rq" not in skip:
         out.extend(_asked_indicators(ctx, post))
     return out
 
 
-def _numbered(lit: Literal, described: set[str]) -> bool:
+def _numbered(lit: Literal, described: Collection[str]) -> bool:
     """Whether a literal names an object by its number within a kind that no description
     names (``StoveFire_3`` for "put the kettle on the stove"): which one, the text leaves open."""
     return any(

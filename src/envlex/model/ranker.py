@@ -179,7 +179,7 @@ class SparseRanker:
 
 def _names_verb(name: str, verb: str) -> bool:
     parts = name.split("|")
-    if parts[0] == "hc":
+    if parts[0] in ("hc", "dk"):  # a head word or a category, never a verb
         return False
     if parts[0] == "pv":
         return verb in (parts[1], parts[2])

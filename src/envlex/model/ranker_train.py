@@ -222,14 +222,19 @@ def fit_unseen(
     relations: bool = False,
     particles: bool = False,
     names: bool = False,
+    kinds: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
     protocol that hides that verb must not learn from its clauses); ``roles``: with the
     role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
     the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``;
     ``relations``: with the relation-word family ``rw``; ``particles``: with the particle
-    family ``pt``; ``names``: with the object-name family ``nm``."""
-    drop = _dropped(roles, words, predicates, classes, relations, particles=particles, names=names)
+    family ``pt``; ``names``: with the object-name family ``nm``; ``kinds``: with the
+    described-kind family ``dk``."""
+    drop = _dropped(
+        roles, words, predicates, classes, relations, particles=particles, names=names,
+        kinds=kinds,
+    )  # fmt: skip
     ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop, target=target)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
 
@@ -244,6 +249,7 @@ def _dropped(
     particles: bool = False,
     names: bool = False,
     asks: bool = False,
+    kinds: bool = False,
 ) -> tuple[str, ...]:
     """The families a ranker is fit without: the role family unless ``roles``, the word ×
     state family unless ``words``, the word × predicate family unless ``predicates``, the
@@ -251,10 +257,11 @@ def _dropped(
     relation-word family unless ``relations``, the verb × role family unless ``verb_roles``
     (only ever the main ranker's: a new verb has no indicator of its own), the particle
     family unless ``particles``, the object-name family unless ``names``, the asked-for
-    family unless ``asks`` (only ever the main ranker's)."""
+    family unless ``asks`` (only ever the main ranker's), the described-kind family unless
+    ``kinds``."""
     switches = (
         ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations),
-        ("vr", verb_roles), ("pt", particles), ("nm", names), ("rq", asks),
+        ("vr", verb_roles), ("pt", particles), ("nm", names), ("rq", asks), ("dk", kinds),
     )  # fmt: skip
     return tuple(f for f, keep in switches if not keep)
 
@@ -306,6 +313,8 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         unseen_names=tcfg.ranker_unseen_names,
         asks=tcfg.ranker_asks,
         burners=tcfg.ranker_burners,
+        kinds=tcfg.ranker_kinds,
+        unseen_kinds=tcfg.ranker_unseen_kinds,
     )
 
 
@@ -340,6 +349,8 @@ def train_ranker(
     unseen_names: bool = False,
     asks: bool = False,
     burners: bool = False,
+    kinds: bool = False,
+    unseen_kinds: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
@@ -363,7 +374,8 @@ def train_ranker(
     ``asks``: the main ranker weighs the asked-for family ``rq``; ``burners``: the lists'
     burner states follow the pot (``InferenceConfig.follow_burners``, the envlex system's
     ``[envlex] follow_burners``), so the fit sees the forms of "turn off the stove" that,
-    grounded as learned, would change nothing.
+    grounded as learned, would change nothing; ``kinds`` / ``unseen_kinds``: the main /
+    unseen-verb ranker weighs the described-kind family ``dk``.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -382,13 +394,13 @@ def train_ranker(
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
     drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles,
-                    particles=particles, names=names, asks=asks)  # fmt: skip
+                    particles=particles, names=names, asks=asks, kinds=kinds)  # fmt: skip
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
         ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
         search_expand=search_expand, derived_roles=derived_roles, target=target,
         relations=relations, verb_roles=verb_roles, particles=particles, names=names, asks=asks,
-        burners=burners,
+        burners=burners, kinds=kinds,
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))
@@ -397,7 +409,7 @@ def train_ranker(
         hidden = groups[n_known:]
         drop = _dropped(
             unseen_roles, unseen_words, word_predicates, unseen_classes, unseen_relations,
-            particles=unseen_particles, names=unseen_names,
+            particles=unseen_particles, names=unseen_names, kinds=unseen_kinds,
         )  # fmt: skip
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop, target=target)
         meta.update(
@@ -410,6 +422,7 @@ def train_ranker(
             unseen_backoff=unseen_backoff,
             unseen_particles=unseen_particles,
             unseen_names=unseen_names,
+            unseen_kinds=unseen_kinds,
         )
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out", target))
@@ -456,6 +469,7 @@ def unseen_rankers(
             relations=relations,
             particles=bool(meta.get("unseen_particles", False)),
             names=bool(meta.get("unseen_names", False)),
+            kinds=bool(meta.get("unseen_kinds", False)),
         ).without_verb(v)
         for v in verbs
     }

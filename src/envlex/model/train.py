@@ -37,6 +37,8 @@ from envlex.model.tuning import (
 from envlex.planning.realize import DemonstrationIndex
 from envlex.planning.style import Style, learn_style
 from envlex.protocols import TextCorpus
+from envlex.semantics.demonstrations import clause_segments, demonstration_index
+from envlex.semantics.idle import idle_counts
 from envlex.semantics.lexicon import Lexicon as CountedLexicon
 from envlex.world.realign import realign_parts, realigned
 from envlex.world.veil import Example
@@ -75,18 +77,16 @@ class TrainConfig:
     """``[model]`` keys for training."""
 
     iterations: int = 300
-    # "auto": the step of STEP_CANDIDATES whose top-ranked candidates are closest (Jaccard) to
-    # held-out tuning texts' demonstrations (2 folds by text); a number: that step (paper: 0.005).
+    # "auto": the STEP_CANDIDATES step whose first candidates are closest (Jaccard) to held-out
+    # tuning texts' demonstrations (2 folds by text); a number: that step (paper: 0.005).
     step: float | str = "auto"
     folds: int = 2
     # "closest", "exact", "soft", "outcome" (build_instances) or "auto": GOLD_MODES' best
     gold: str = "closest"
-    # also tune on every clause as if its verb were new (see build_instances' hidden_stats)
-    unseen_verbs: bool = False
-    # true: train on envlex.world.realign's corpus ("fit" / "tune": that part); in the cache key
-    realign: bool | str = False
-    # K > 1: also tune on the fit texts, cross-fitted: each of K folds gets its candidates
-    # from the other folds' lexicon and statistics; 0 or 1: the tuning split only
+    unseen_verbs: bool = False  # also tune on every clause as if its verb were new (hidden_stats)
+    realign: bool | str = False  # train on world.realign's corpus ("fit"/"tune": that part)
+    # K > 1: also tune on the fit texts, cross-fitted (each of K folds gets its candidates from
+    # the other folds' lexicon and statistics); 0 or 1: the tuning split only
     crossfit: int = 0
     ranker: bool = True  # the sparse ranker (model.ranker); its lists' folds, its L2 penalty
     ranker_folds: int = 3
@@ -113,6 +113,8 @@ class TrainConfig:
     ranker_unseen_names: bool = True
     ranker_asks: bool = False  # rq: does what the on/in words and descriptions ask (main)
     ranker_burners: bool = True  # its lists' burner states follow the pot (follow_burners)
+    ranker_kinds: bool = True  # dk: described kind × object kind, main / unseen ranker
+    ranker_unseen_kinds: bool = True
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
@@ -262,6 +264,7 @@ def train_model(
         "fit_ids": [int(e.id) for e in fit_examples],
         "tune_ids": [int(e.id) for e in tune_examples],
         "train_verbs": sorted({t.verb for t in instances}),
+        "idle_verbs": idle_counts(fit_examples),  # for the envlex system's [envlex] idle_verbs
         "lexicon_entries": len(lexicon),
         "tuning": info,
         "log_pl_start": crf.log_pl(np.zeros(N_FEATURES), pl),
@@ -274,14 +277,11 @@ def train_model(
         "step": step,
         "step_selection": selection,
     }
-    from envlex.semantics.demonstrations import clause_segments, demonstration_index
-
     demos = demonstration_index(instances)
     style = learn_style(clause_segments(list(fit_examples)))
     ranker = None
     if tcfg.ranker:
         from envlex.model.ranker_train import ranker_options, train_ranker
-
         ranker = train_ranker(
             fit_examples, tune_examples, lexicon, stats, full.weights, comp, icfg,
             jobs=train_jobs(), progress=progress, **ranker_options(tcfg),
