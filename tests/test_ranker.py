@@ -328,7 +328,7 @@ def test_kind_indicators_pair_what_a_description_grounds_to_with_each_mapped_kin
     assert list(ranker.without_verb("put").sparse) == [1.0, 0.0]
     from envlex.model.train import TrainConfig
 
-    assert TrainConfig().ranker_kinds and TrainConfig().ranker_unseen_kinds
+    assert TrainConfig().ranker_kinds and not TrainConfig().ranker_unseen_kinds
 
 
 def test_name_indicators_tell_apart_objects_of_one_kind_the_text_leaves_open() -> None:

@@ -12,8 +12,9 @@ words and the current environment (:class:`RankContext`); a family is a name's p
 * ``hc`` description head × category of a mapped object (``cup|Mug``);
 * ``dk`` category of a described object × category of a mapped object (``Kettle|StoveFire``):
   what ``hc`` learns of a word, learned of the kind of thing the word grounds to, so that
-  "the kettle", "the pot" and "it" share what the texts taught about one of them (both
-  rankers: ``[model] ranker_kinds`` and ``ranker_unseen_kinds``; docs/model.md);
+  "the kettle", "the pot" and "it" share what the texts taught about one of them (by
+  default only the main ranker weighs it: ``[model] ranker_kinds`` and
+  ``ranker_unseen_kinds``; docs/model.md);
 * ``pv`` previous verb × verb × abstract literal;
 * ``rg`` a literal of the postcondition over the objects' roles in the clause
   (``+In(d0,d1)``: the first description's object into the second's; ``-Grasping(R,o)``: let

@@ -114,7 +114,7 @@ class TrainConfig:
     ranker_asks: bool = False  # rq: does what the on/in words and descriptions ask (main)
     ranker_burners: bool = True  # its lists' burner states follow the pot (follow_burners)
     ranker_kinds: bool = True  # dk: described kind × object kind, main / unseen ranker
-    ranker_unseen_kinds: bool = True
+    ranker_unseen_kinds: bool = False  # tried: lost on the new-verb protocol (docs/model.md)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any] | None) -> TrainConfig:
