@@ -68,6 +68,22 @@ def test_the_skip_names_the_description() -> None:
     assert skip(Clause("wait", (), (), "wait"), living()) == ""
 
 
+def test_an_anaphor_with_nothing_to_refer_to_is_skipped_and_one_with_a_referent_is_not() -> None:
+    """"bring it to me" after a skipped "fill the mug" (no mug here): nothing was touched or
+    named before and nothing is held, so "it" refers to nothing; after a clause that touched
+    or named something, or while something is held, it refers to that."""
+    skip = AbsentObject(GROUNDER)
+    bring = Clause("bring", (desc("it"),), (), "bring it to me")
+    assert bring.descriptions[0].anaphor
+    assert skip(bring, living()) == (
+        '"it" refers to nothing here (nothing touched, named or held before)'
+    )
+    assert skip(bring, living(), ("Cd_1",)) == ""
+    holding = Environment.make([ObjectInfo("Robot"), ObjectInfo("Cd_1")],
+                               [atom("Grasping", "Robot", "Cd_1")])  # fmt: skip
+    assert skip(bring, holding) == ""
+
+
 def test_the_envlex_system_skips_it_and_the_paper_model_does_not(demo_model_file: Path) -> None:
     from envlex.pipeline.report import format_report
 

@@ -61,7 +61,7 @@ the candidates.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Protocol, runtime_checkable
 
@@ -159,16 +159,26 @@ class AbsenceTest(Protocol):
 class AbsentObject:
     """``Components.skip``: a clause whose first description names a kind of thing that this
     home lacks ("grab the remote" where there is none) is not carried out; choosing among
-    the other objects would only move something the text does not mention."""
+    the other objects would only move something the text does not mention. Nor is one whose
+    first description is an anaphor with nothing to refer to: no object touched or named
+    before it (``recent``) and none held ("bring it to me" after "fill the mug", skipped in a
+    home without a mug)."""
 
     grounder: AbsenceTest
 
-    def __call__(self, clause: Clause, env: Environment) -> str:
-        """Why ``clause`` is skipped in ``env``, or ``""``."""
-        if not clause.descriptions or self.grounder.absent(clause.descriptions[0], env) is None:
+    def __call__(self, clause: Clause, env: Environment, recent: Sequence[str] = ()) -> str:
+        """Why ``clause`` is skipped in ``env`` after the objects ``recent``, or ``""``."""
+        if not clause.descriptions:
             return ""
-        text = clause.descriptions[0].text
-        return f'there is no "{text}" here (no object\'s name, state or WordNet sense matches it)'
+        first = clause.descriptions[0]
+        if first.anaphor:
+            if recent or env.held:
+                return ""
+            return f'"{first.text}" refers to nothing here (nothing touched, named or held before)'
+        if self.grounder.absent(first, env) is None:
+            return ""
+        why = "no object's name, state or WordNet sense matches it"
+        return f'there is no "{first.text}" here ({why})'
 
 
 @dataclass(frozen=True)
@@ -180,9 +190,9 @@ class IdleVerb:
     counts: Mapping[str, int]
     then: AbsentObject | None = None
 
-    def __call__(self, clause: Clause, env: Environment) -> str:
-        """Why ``clause`` is skipped in ``env``, or ``""``."""
-        why = self.then(clause, env) if self.then is not None else ""
+    def __call__(self, clause: Clause, env: Environment, recent: Sequence[str] = ()) -> str:
+        """Why ``clause`` is skipped in ``env`` after the objects ``recent``, or ``""``."""
+        why = self.then(clause, env, recent) if self.then is not None else ""
         return why or idle_reason(clause.verb, self.counts)
 
 

@@ -127,8 +127,9 @@ ExtraEntries = Callable[[Clause], Sequence[tuple[LexicalEntry, float]]]
 Rerank = Callable[
     [Clause, Clause | None, Environment, list[Scored], Mapping[str, str]], list[Scored]
 ]
-#: Why a clause is not carried out in e_i beyond what its text says (``""``: it is).
-ClauseSkip = Callable[[Clause, Environment], str]
+#: Why a clause is not carried out in e_i, after the objects ``recent`` (what an anaphor reads),
+#: beyond what its text says (``""``: it is).
+ClauseSkip = Callable[[Clause, Environment, Sequence[str]], str]
 
 
 def clause_context(
@@ -405,7 +406,7 @@ def infer(
             continue
         for st in states:
             why, branches = skip_reason(clause, st.env, st.branches)
-            why = why or (comp.skip(clause, st.env) if comp.skip is not None else "")
+            why = why or (comp.skip(clause, st.env, st.recent) if comp.skip is not None else "")
             st = replace(st, branches=branches)
             if why:  # negated, or its branch is not taken: no actions, no choice
                 tr = clause_trace(clause, None, (), 0, 0, 0, (), weights, known)
