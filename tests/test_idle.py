@@ -6,7 +6,7 @@ from dataclasses import replace
 
 from test_lexicon import _demo_example
 
-from envlex.model.envlex_system import ABLATIONS, AbsentObject, EnvlexParts, IdleVerb
+from envlex.model.envlex_system import ABLATIONS, AbsentObject, EnvlexParts, FirstSkip, IdleVerb
 from envlex.semantics.idle import IDLE_MIN, idle_counts, idle_reason
 from envlex.world.environment import Environment, ObjectInfo
 from envlex.world.instruction import Clause, Description
@@ -35,7 +35,7 @@ class _Absent:
 
 def test_the_skip_says_why_the_absence_first() -> None:
     env = Environment.make((ObjectInfo("Robot"),), ())
-    skip = IdleVerb({"wait": 12}, AbsentObject(_Absent()))
+    skip = FirstSkip((AbsentObject(_Absent()), IdleVerb({"wait": 12})))
     assert "never demonstrated with a change" in skip(Clause("wait"), env)
     assert skip(Clause("put", (Description.from_text("cup"),)), env) == ""
     absent = skip(Clause("wait", (Description.from_text("tv"),)), env)

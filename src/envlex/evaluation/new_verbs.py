@@ -42,6 +42,7 @@ from envlex.evaluation.metrics import jaccard
 from envlex.evaluation.protocol_setup import (
     bar,
     dev_setup,
+    protocol_config,
     protocol_meta,
     protocol_reranker,
     synonym_score,
@@ -387,7 +388,7 @@ def new_verb_report(
     if ranker and model.ranker is not None and model.ranker.unseen is not None:
         unseen = unseen_rankers(model, fit_examples, verbs, comp, cfg, jobs, progress)
     rerank = protocol_reranker(model.ranker, parts) if ranker and model.ranker else None
-    cfg = replace(cfg, follow_burners=ranker and parts.follow_burners)  # as the system
+    cfg = protocol_config(cfg, parts, ranker)  # as the system
     report = run_protocol(
         cases,
         verbs,

@@ -50,6 +50,13 @@ def dev_setup(
     return model, comp_factory(grounder), cfg, seed, fit, dev, weights
 
 
+def protocol_config(cfg: InferenceConfig, parts: EnvlexParts, ranker: bool) -> InferenceConfig:
+    """The inference configuration the protocols predict with: ``cfg`` (:func:`dev_setup`'s,
+    whose burners follow the pot as the ranker's lists did) with the burners following the
+    pot as the envlex system's ``[envlex] follow_burners`` says (never without the ranker)."""
+    return replace(cfg, follow_burners=ranker and parts.follow_burners)
+
+
 def protocol_reranker(ranker: SparseRanker, parts: EnvlexParts) -> Reranker:
     """The envlex system's ranking and choice as the protocols apply them: ``ranker`` with
     its expected-Jaccard choice and the orderings of ``parts`` (not ``verb_objects``'

@@ -43,6 +43,7 @@ from envlex.evaluation.new_verbs import (
 from envlex.evaluation.protocol_setup import (
     bar,
     dev_setup,
+    protocol_config,
     protocol_meta,
     protocol_reranker,
     synonym_score,
@@ -220,7 +221,7 @@ def relative_report(
     if ranker and parts.compounds:
         cases = [compounded(c) for c in cases]
     rerank = protocol_reranker(model.ranker, parts) if ranker and model.ranker else None
-    cfg = replace(cfg, follow_burners=ranker and parts.follow_burners)  # as the system
+    cfg = protocol_config(cfg, parts, ranker)  # as the system
     if rerank is not None:
         comp = replace(comp, rerank=rerank)
     if backoff:

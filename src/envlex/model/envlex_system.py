@@ -74,6 +74,7 @@ from envlex.model.envlex_parts import (
     parts_for,
     training_config,
 )
+from envlex.model.inference import ClauseSkip
 from envlex.model.ranker import Reranker
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model
@@ -184,16 +185,24 @@ class AbsentObject:
 @dataclass(frozen=True)
 class IdleVerb:
     """``Components.skip``: a clause whose verb the training texts never carried out with a
-    change (:func:`envlex.semantics.idle.idle_reason`) is carried out as nothing, after the
-    ``then`` test (``absent``, when given), whose reason comes first."""
+    change (:func:`envlex.semantics.idle.idle_reason`) is carried out as nothing."""
 
     counts: Mapping[str, int]
-    then: AbsentObject | None = None
+
+    def __call__(self, clause: Clause, env: Environment, recent: Sequence[str] = ()) -> str:
+        """Why ``clause`` is skipped, or ``""``."""
+        return idle_reason(clause.verb, self.counts)
+
+
+@dataclass(frozen=True)
+class FirstSkip:
+    """``Components.skip`` of several tests: the reason of the first that gives one."""
+
+    tests: tuple[ClauseSkip, ...]
 
     def __call__(self, clause: Clause, env: Environment, recent: Sequence[str] = ()) -> str:
         """Why ``clause`` is skipped in ``env`` after the objects ``recent``, or ``""``."""
-        why = self.then(clause, env, recent) if self.then is not None else ""
-        return why or idle_reason(clause.verb, self.counts)
+        return next((why for test in self.tests if (why := test(clause, env, recent))), "")
 
 
 def learned_shaping(configured: tuple[str, ...]) -> tuple[str, ...]:
@@ -274,11 +283,13 @@ def make_envlex_system(
         system.config = replace(system.config, mention_recency=True)
     if chosen.follow_burners:
         system.config = replace(system.config, follow_burners=True)
+    skips: list[ClauseSkip] = []  # the absence first: its reason names what is missing
     if chosen.skip_absent and isinstance(grounder, AbsenceTest):
-        system.comp.skip = AbsentObject(grounder)
+        skips.append(AbsentObject(grounder))
     if chosen.idle_verbs:
-        absent = system.comp.skip if isinstance(system.comp.skip, AbsentObject) else None
-        system.comp.skip = IdleVerb(dict(model.meta.get("idle_verbs") or {}), absent)
+        skips.append(IdleVerb(dict(model.meta.get("idle_verbs") or {})))
+    if skips:
+        system.comp.skip = skips[0] if len(skips) == 1 else FirstSkip(tuple(skips))
     reading = SynonymReading(system.lexicon, chosen.synonym_min) if chosen.synonyms else None
     if chosen.compounds or reading is not None:
         system.rewrite = Reading(chosen.compounds, reading)

@@ -45,7 +45,7 @@ from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
 from envlex.planning.solve import GoalSolver, PlanningConfig, Solution, time_left
 from envlex.protocols import Grounder, Lexicon, Planner, Simulator
-from envlex.semantics.burners import form_following_burners, instantiating
+from envlex.semantics.burners import StoveView, instantiating
 from envlex.semantics.instantiate import InstantiationResult, ValidMemo, instantiate
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition
 from envlex.semantics.plausibility import TRIMMED, trimmed
@@ -351,8 +351,8 @@ def _candidates(
         explored += int(res.explored)
         pool.extend((lf, "search", 0.0) for lf in res.forms)
     if cfg.follow_burners:
-        touched = frozenset(recent)
-        pool = [(form_following_burners(lf, env, touched), s, o) for lf, s, o in pool]
+        stove = StoveView.of(env, recent)  # what every form's rewrite reads, read once
+        pool = [(stove.form(lf), s, o) for lf, s, o in pool]
     best: dict[frozenset, Scored] = {}
     for lf, source, offset in pool:
         vec = feats(lf, source)

@@ -29,12 +29,13 @@ a burner (it put the pot on one) moves with its mapping, form by form, as above.
 from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterable, Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from envlex.semantics.instantiate import InstantiationResult
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, Postcondition, shared_literal
 from envlex.world.environment import ROBOT, Atom, Environment, Literal
 from envlex.world.instruction import Clause
+from envlex.world.last import LastByIdentity
 from envlex.world.switches import burners_of
 
 _SUPPORTS = ("On", "In")
@@ -50,113 +51,144 @@ def _held(
     }
 
 
-def _by_state(burners: Mapping[str, tuple[str, str]]) -> dict[tuple[str, ...], str]:
-    """:func:`~envlex.world.switches.burners_of`'s map turned round: a state atom's
-    arguments (``("Stove", "StoveFire3")``) → its burner."""
-    return {args: b for b, args in burners.items()}
-
-
 def _pairs(old: Iterable[str], new: Iterable[str]) -> dict[str, str]:
     return dict(zip(sorted(old), new, strict=False))
+
+
+def _with_post(
+    entry: LexicalEntry, mapping: tuple[tuple[str, str], ...], post: Postcondition
+) -> LogicalForm:
+    """The form of ``entry`` under ``mapping`` whose postcondition is ``post`` (filled in,
+    as instantiation fills the cached property of a form it grounded)."""
+    form = LogicalForm(entry, mapping)
+    form.__dict__["postcondition"] = post
+    return form
+
+
+@dataclass(frozen=True)
+class StoveView:
+    """What following the pot reads of an environment after actions that touched some
+    objects, made once per clause: each burner with its state atom's arguments, the burners
+    burning, and those holding something touched."""
+
+    burners: Mapping[str, tuple[str, str]]
+    #: a state atom's arguments (``("Stove", "StoveFire3")``) → its burner
+    by_state: Mapping[tuple[str, ...], str]
+    lit: frozenset[str]
+    holding: frozenset[str]
+
+    @classmethod
+    def of(cls, env: Environment, recent: Collection[str] = ()) -> StoveView:
+        """The view of ``env`` after actions that touched ``recent``."""
+        burners = burners_of(env)
+        return cls(
+            burners,
+            {args: b for b, args in burners.items()},
+            frozenset(b for b, args in burners.items() if Atom("state", args) in env.atoms),
+            frozenset(_held(env.atoms, burners, set(recent))) if burners else frozenset(),
+        )
+
+    def renaming(self, post: Postcondition) -> dict[str, str]:
+        """The burners of ``post``'s state literals that :meth:`follow` moves, each to the
+        burner it moves to (empty when ``post`` fits)."""
+        switched = {
+            (lit.positive, self.by_state[lit.atom.args])
+            for lit in post
+            if lit.atom.pred == "state" and lit.atom.args in self.by_state
+        }
+        if not switched:
+            return {}
+        placed = _held((lit.atom for lit in post if lit.positive), self.burners)
+        emptied = _held((lit.atom for lit in post if not lit.positive), self.burners)
+        wanted = placed or (self.holding - emptied)
+        on = {b for positive, b in switched if positive}
+        off = {b for positive, b in switched if not positive}
+        out = _pairs(on - wanted, sorted(wanted - on - self.lit))
+        lit_now = sorted(self.lit - off, key=lambda b: (b not in self.holding, b))
+        out.update(_pairs(off - self.lit, lit_now))
+        return out
+
+    def follow(self, post: Postcondition) -> Postcondition:
+        """``post`` with its burner states (and walks to those burners) moved to the burners
+        that matter (module docstring); ``post`` itself when nothing moves."""
+        moved = self.renaming(post)
+        if not moved:
+            return post
+        out: set[Literal] = set()
+        for lit in post:
+            a = lit.atom
+            b = self.by_state.get(a.args) if a.pred == "state" else None
+            if b in moved:
+                out.add(shared_literal("state", self.burners[moved[b]], lit.positive))
+            elif a.pred == "Near" and a.args[0] == ROBOT and a.args[1] in moved:
+                out.add(shared_literal("Near", (ROBOT, moved[a.args[1]]), lit.positive))
+            else:
+                out.add(lit)
+        return frozenset(out)
+
+    def form(self, form: LogicalForm) -> LogicalForm:
+        """``form`` with the postcondition of :meth:`follow`: the same form when nothing
+        moves; a lexicon form keeps its entry and mapping (what it was learned from and how
+        it is mapped), a search form (unanchored) becomes the search's form of the new one."""
+        post = form.postcondition
+        new = self.follow(post)
+        if new is post:
+            return form
+        if not form.entry.anchoring:  # the search's (and test-time) forms: a function of post
+            return LogicalForm.from_postcondition(form.entry.verb, new, source=form.entry.source)
+        return _with_post(form.entry, form.mapping, new)
+
+    def entry(self, entry: LexicalEntry) -> LexicalEntry:
+        """``entry`` with the state names of its burners moved as :meth:`follow` moves a
+        postcondition's, when no variable of it stands for a burner (then ``entry`` itself)."""
+        if not self.burners or any(o in self.burners for _, o in entry.anchoring):
+            return entry
+        args_of = {s: (d, s) for d, s in self.burners.values()}  # a state name → its args
+        # the body's burner literals over the burners' own device, as a postcondition would say
+        ground = frozenset(
+            shared_literal("state", args_of[lit.atom.args[1]], lit.positive)
+            for lit in entry.body
+            if lit.atom.pred == "state" and lit.atom.args[1] in args_of
+        )
+        moved = self.renaming(ground) if ground else {}
+        if not moved:
+            return entry
+        names = {self.burners[b][1]: self.burners[n][1] for b, n in moved.items()}
+        body = frozenset(
+            shared_literal("state", (lit.atom.args[0], names[lit.atom.args[1]]), lit.positive)
+            if lit.atom.pred == "state" and lit.atom.args[1] in names
+            else lit
+            for lit in entry.body
+        )
+        return replace(entry, body=body)
 
 
 def burner_renaming(
     post: Postcondition, env: Environment, recent: Collection[str] = ()
 ) -> dict[str, str]:
-    """The burners of ``post``'s state literals that :func:`follow_burners` moves, each to
-    the burner it moves to (empty when ``post`` fits)."""
-    burners = burners_of(env)
-    if not burners:
-        return {}
-    lit_env = {b for b, args in burners.items() if Atom("state", args) in env.atoms}
-    by_state = _by_state(burners)
-    switched = {
-        (lit.positive, by_state[lit.atom.args])
-        for lit in post
-        if lit.atom.pred == "state" and lit.atom.args in by_state
-    }
-    if not switched:
-        return {}
-    placed = _held((lit.atom for lit in post if lit.positive), burners)
-    emptied = _held((lit.atom for lit in post if not lit.positive), burners)
-    holding = _held(env.atoms, burners, set(recent))
-    wanted = placed or (holding - emptied)
-    on = {b for positive, b in switched if positive}
-    off = {b for positive, b in switched if not positive}
-    out = _pairs(on - wanted, sorted(wanted - on - lit_env))
-    lit_now = sorted(lit_env - off, key=lambda b: (b not in holding, b))
-    out.update(_pairs(off - lit_env, lit_now))
-    return out
+    """:meth:`StoveView.renaming` in ``env`` after actions that touched ``recent``."""
+    return StoveView.of(env, recent).renaming(post)
 
 
 def follow_burners(
     post: Postcondition, env: Environment, recent: Collection[str] = ()
 ) -> Postcondition:
-    """``post`` with its burner states (and walks to those burners) moved to the burners that
-    matter in ``env`` after actions that touched ``recent`` (module docstring); ``post``
-    itself when nothing moves."""
-    moved = burner_renaming(post, env, recent)
-    if not moved:
-        return post
-    burners = burners_of(env)
-    by_state = _by_state(burners)
-    out: set[Literal] = set()
-    for lit in post:
-        a = lit.atom
-        b = by_state.get(a.args) if a.pred == "state" else None
-        if b in moved:
-            out.add(shared_literal("state", burners[moved[b]], lit.positive))
-            continue
-        if a.pred == "Near" and a.args[0] == ROBOT and a.args[1] in moved:
-            out.add(shared_literal("Near", (ROBOT, moved[a.args[1]]), lit.positive))
-            continue
-        out.add(lit)
-    return frozenset(out)
+    """:meth:`StoveView.follow` in ``env`` after actions that touched ``recent``."""
+    return StoveView.of(env, recent).follow(post)
 
 
 def form_following_burners(
     form: LogicalForm, env: Environment, recent: Collection[str] = ()
 ) -> LogicalForm:
-    """``form`` with the postcondition of :func:`follow_burners`: the same form when nothing
-    moves; a lexicon form keeps its entry and mapping (what it was learned from and how it
-    is mapped), a search form (unanchored) becomes the search's form of the new one."""
-    post = form.postcondition
-    new = follow_burners(post, env, recent)
-    if new is post:
-        return form
-    if not form.entry.anchoring:  # the search's (and test-time) forms: a function of post
-        return LogicalForm.from_postcondition(form.entry.verb, new, source=form.entry.source)
-    moved = LogicalForm(form.entry, form.mapping)
-    moved.__dict__["postcondition"] = new  # the cached property, as instantiation fills it
-    return moved
+    """:meth:`StoveView.form` in ``env`` after actions that touched ``recent``."""
+    return StoveView.of(env, recent).form(form)
 
 
 def entry_following_burners(
     entry: LexicalEntry, env: Environment, recent: Collection[str] = ()
 ) -> LexicalEntry:
-    """``entry`` with the state names of its burners moved as :func:`follow_burners` moves a
-    postcondition's, when no variable of it stands for a burner (then ``entry`` itself)."""
-    burners = burners_of(env)
-    if not burners or any(o in burners for _, o in entry.anchoring):
-        return entry
-    args_of = {s: (d, s) for d, s in burners.values()}  # a state name → its atom's arguments
-    # the body's burner literals over the burners' own device, as a postcondition would say
-    ground = frozenset(
-        shared_literal("state", args_of[lit.atom.args[1]], lit.positive)
-        for lit in entry.body
-        if lit.atom.pred == "state" and lit.atom.args[1] in args_of
-    )
-    moved = burner_renaming(ground, env, recent) if ground else {}
-    if not moved:
-        return entry
-    names = {burners[b][1]: burners[n][1] for b, n in moved.items()}
-    body = frozenset(
-        shared_literal("state", (lit.atom.args[0], names[lit.atom.args[1]]), lit.positive)
-        if lit.atom.pred == "state" and lit.atom.args[1] in names
-        else lit
-        for lit in entry.body
-    )
-    return replace(entry, body=body)
+    """:meth:`StoveView.entry` in ``env`` after actions that touched ``recent``."""
+    return StoveView.of(env, recent).entry(entry)
 
 
 #: :func:`envlex.semantics.instantiate.instantiate`'s signature.
@@ -165,22 +197,18 @@ Instantiate = Callable[..., InstantiationResult]
 
 def instantiating(instantiate: Instantiate, recent: Collection[str] = ()) -> Instantiate:
     """``instantiate`` (:func:`envlex.semantics.instantiate.instantiate`'s signature) of the
-    entry :func:`entry_following_burners` gives, its forms given back the entry they came
-    from (with their postconditions)."""
+    entry :meth:`StoveView.entry` gives, its forms given back the entry they came from (with
+    their postconditions); the view is made once per environment."""
+    views: LastByIdentity[StoveView] = LastByIdentity()
 
     def run(
         entry: LexicalEntry, clause: Clause, env: Environment, *args: object, **kw: object
     ) -> InstantiationResult:
-        moved = entry_following_burners(entry, env, recent)
+        moved = views.get((env,), lambda: StoveView.of(env, recent)).entry(entry)
         res = instantiate(moved, clause, env, *args, **kw)
         if moved is entry:
             return res
-        forms = []
-        for f in res.forms:
-            back = LogicalForm(entry, f.mapping)
-            back.__dict__["postcondition"] = f.postcondition
-            forms.append(back)
-        return replace(res, forms=forms)
+        back = [_with_post(entry, f.mapping, f.postcondition) for f in res.forms]
+        return replace(res, forms=back)
 
     return run
-
