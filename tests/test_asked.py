@@ -68,10 +68,11 @@ def test_no_indicator_without_described_objects_or_when_skipped() -> None:
 
 
 def test_the_switch_reaches_the_main_rankers_fit_only() -> None:
-    from envlex.model.ranker_train import _dropped, ranker_options
+    from envlex.model.ranker_train import ranker_options
     from envlex.model.train import TrainConfig
 
-    assert ranker_options(TrainConfig())["asks"] is False
-    assert ranker_options(TrainConfig.from_config({"ranker_asks": True}))["asks"] is True
-    # the unseen-verb ranker's fits never ask for it: its role family says as much
-    assert "rq" in _dropped(True, True, True, True, True, particles=True, names=True)
+    assert "rq" not in ranker_options(TrainConfig())["families"].main
+    on = ranker_options(TrainConfig.from_config({"ranker_asks": True}))["families"]
+    assert "rq" in on.main
+    # the unseen-verb ranker's fits never ask for it: it has no switch there
+    assert "rq" not in on.unseen and "rq" in on.dropped(unseen=True)

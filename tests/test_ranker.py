@@ -284,26 +284,38 @@ def test_fit_unseen_leaves_out_the_lists_of_the_excluded_verb() -> None:
 
 
 def test_families_dropped_by_the_switches() -> None:
-    from envlex.model.ranker_train import _dropped
+    from envlex.model.ranker_families import ORDER, Families, dropped
 
-    every = (True,) * 8
-    assert _dropped(*every, asks=True, kinds=True) == ()
-    assert _dropped(*every, kinds=True) == ("rq",)
-    assert _dropped(*every, asks=True) == ("dk",)
-    assert _dropped(True, True, True, True, True, True, True, asks=True, kinds=True) == ("nm",)
-    assert _dropped(True, True, True, True, True, True, names=True) == ("pt", "rq", "dk")
-    assert _dropped(True, True) == ("wp", "lx", "rw", "vr", "pt", "nm", "rq", "dk")
-    assert _dropped(False, *every[1:], asks=True, kinds=True) == ("rg",)
-    assert _dropped(True, False, True, True, True, True, True, True, kinds=True) == ("ws", "rq")
-    assert _dropped(True, True, True, True, True, particles=True, names=True) == (
-        "vr", "rq", "dk"
-    )  # fmt: skip
-    assert _dropped(True, True, True, True, verb_roles=True, particles=True) == (
-        "rw", "nm", "rq", "dk"
-    )  # fmt: skip
-    assert _dropped(False, False, False) == (
-        "rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq", "dk"
-    )  # fmt: skip
+    assert ORDER == ("rg", "ws", "wp", "lx", "rw", "vr", "pt", "nm", "rq", "dk")
+    assert dropped(frozenset(ORDER)) == ()
+    assert dropped(frozenset()) == ORDER
+    assert dropped(frozenset(ORDER) - {"rq", "nm"}) == ("nm", "rq")  # in family order
+    # each ranker reads only its own switches; wp has one switch for both
+    fam = Families.from_switches({"roles": True, "unseen_words": True, "word_predicates": True})
+    assert fam.main == {"rg", "wp"} and fam.unseen == {"rg", "ws", "wp"}  # unseen_roles: on
+    assert Families.from_switches({"unseen_roles": False}).unseen == frozenset()
+    # vr and rq are the main ranker's only, lx the unseen-verb ranker's only
+    every = Families.from_switches({k: True for pair in _switch_keys() for k in pair})
+    assert every.main == set(ORDER) - {"lx"} and every.unseen == set(ORDER) - {"vr", "rq"}
+    assert every.dropped() == ("lx",) and every.dropped(unseen=True) == ("vr", "rq")
+
+
+def test_families_round_trip_through_the_meta_and_come_from_the_config() -> None:
+    from envlex.model.ranker_families import Families
+    from envlex.model.train import TrainConfig
+
+    tcfg = TrainConfig.from_config({"ranker_relations": True, "ranker_unseen_kinds": True})
+    fam = Families.from_config(tcfg)
+    assert "rw" in fam.main and "rw" not in fam.unseen and "dk" in fam.unseen
+    assert fam.main == {"pt", "nm", "dk", "rw"}  # the defaults' main families, and rw
+    assert Families.from_meta(fam.meta()) == fam
+    assert "unseen_kinds" not in fam.meta(unseen=False) and fam.meta()["unseen_kinds"] is True
+
+
+def _switch_keys() -> list[tuple[str, ...]]:
+    from envlex.model.ranker_families import SWITCHES
+
+    return [tuple(k for k in pair if k is not None) for pair in SWITCHES.values()]
 
 
 def test_kind_indicators_pair_what_a_description_grounds_to_with_each_mapped_kind() -> None:

@@ -38,6 +38,7 @@ from envlex.model.inference import (
     recent_objects,
 )
 from envlex.model.ranker import RankItem, SparseRanker, fit, item_score, top1_quality
+from envlex.model.ranker_families import DEFAULT_FAMILIES, Families, dropped
 from envlex.model.stats import PostInstance, hide_verb, instances_from_examples
 from envlex.model.tuning import gold_form, progress_bar
 from envlex.protocols import Lexicon
@@ -214,56 +215,15 @@ def fit_unseen(
     lists: Sequence[VerbList],
     l2: float,
     exclude: str = "",
-    roles: bool = True,
-    words: bool = True,
-    predicates: bool = False,
-    classes: bool = False,
+    keep: frozenset[str] = DEFAULT_FAMILIES.unseen,
     target: str = "closest",
-    relations: bool = False,
-    particles: bool = False,
-    names: bool = False,
-    kinds: bool = False,
 ) -> SparseRanker:
     """The unseen-verb ranker fit on ``lists``, leaving out those of verb ``exclude`` (a
-    protocol that hides that verb must not learn from its clauses); ``roles``: with the
-    role family ``rg``; ``words``: with the word × state family ``ws``; ``predicates``: with
-    the word × predicate family ``wp``; ``classes``: with the verb-class family ``lx``;
-    ``relations``: with the relation-word family ``rw``; ``particles``: with the particle
-    family ``pt``; ``names``: with the object-name family ``nm``; ``kinds``: with the
-    described-kind family ``dk``."""
-    drop = _dropped(
-        roles, words, predicates, classes, relations, particles=particles, names=names,
-        kinds=kinds,
-    )  # fmt: skip
-    ranker = fit([items for verb, items in lists if verb != exclude], l2, drop=drop, target=target)
+    protocol that hides that verb must not learn from its clauses), weighing the optional
+    families ``keep`` (:mod:`envlex.model.ranker_families`)."""
+    kept = [items for verb, items in lists if verb != exclude]
+    ranker = fit(kept, l2, drop=dropped(keep), target=target)
     return replace(ranker, meta=dict(ranker.meta, excluded=exclude) if exclude else ranker.meta)
-
-
-def _dropped(
-    roles: bool,
-    words: bool,
-    predicates: bool = False,
-    classes: bool = False,
-    relations: bool = False,
-    verb_roles: bool = False,
-    particles: bool = False,
-    names: bool = False,
-    asks: bool = False,
-    kinds: bool = False,
-) -> tuple[str, ...]:
-    """The families a ranker is fit without: the role family unless ``roles``, the word ×
-    state family unless ``words``, the word × predicate family unless ``predicates``, the
-    verb-class family unless ``classes`` (only ever the unseen-verb ranker's), the
-    relation-word family unless ``relations``, the verb × role family unless ``verb_roles``
-    (only ever the main ranker's: a new verb has no indicator of its own), the particle
-    family unless ``particles``, the object-name family unless ``names``, the asked-for
-    family unless ``asks`` (only ever the main ranker's), the described-kind family unless
-    ``kinds``."""
-    switches = (
-        ("rg", roles), ("ws", words), ("wp", predicates), ("lx", classes), ("rw", relations),
-        ("vr", verb_roles), ("pt", particles), ("nm", names), ("rq", asks), ("dk", kinds),
-    )  # fmt: skip
-    return tuple(f for f, keep in switches if not keep)
 
 
 def _held_out(
@@ -294,27 +254,12 @@ def ranker_options(tcfg: TrainConfig) -> dict[str, Any]:
         folds=tcfg.ranker_folds,
         l2=tcfg.ranker_l2,
         unseen_l2=tcfg.ranker_unseen_l2 if tcfg.ranker_unseen else None,
-        roles=tcfg.ranker_roles,
-        unseen_roles=tcfg.ranker_unseen_roles,
-        words=tcfg.ranker_words,
-        unseen_words=tcfg.ranker_unseen_words,
-        word_predicates=tcfg.ranker_word_predicates,
+        families=Families.from_config(tcfg),
         search_expand=tcfg.ranker_search_expand,
         derived_roles=tcfg.ranker_derived_roles,
-        unseen_classes=tcfg.ranker_unseen_classes,
-        relations=tcfg.ranker_relations,
-        verb_roles=tcfg.ranker_verb_roles,
-        unseen_relations=tcfg.ranker_unseen_relations,
         unseen_backoff=tcfg.ranker_unseen_backoff,
         target=tcfg.ranker_target,
-        particles=tcfg.ranker_particles,
-        unseen_particles=tcfg.ranker_unseen_particles,
-        names=tcfg.ranker_names,
-        unseen_names=tcfg.ranker_unseen_names,
-        asks=tcfg.ranker_asks,
         burners=tcfg.ranker_burners,
-        kinds=tcfg.ranker_kinds,
-        unseen_kinds=tcfg.ranker_unseen_kinds,
     )
 
 
@@ -330,52 +275,27 @@ def train_ranker(
     folds: int = 3,
     l2: float = 3e-3,
     unseen_l2: float | None = 1e-3,
-    roles: bool = False,
-    unseen_roles: bool = True,
-    words: bool = False,
-    unseen_words: bool = True,
-    word_predicates: bool = False,
+    families: Families = DEFAULT_FAMILIES,
     search_expand: bool = True,
     derived_roles: bool = False,
-    unseen_classes: bool = False,
-    relations: bool = False,
-    verb_roles: bool = False,
-    unseen_relations: bool = False,
     unseen_backoff: bool = False,
     target: str = "closest",
-    particles: bool = False,
-    unseen_particles: bool = False,
-    names: bool = False,
-    unseen_names: bool = False,
-    asks: bool = False,
     burners: bool = False,
-    kinds: bool = False,
-    unseen_kinds: bool = False,
     jobs: int = 1,
     progress: bool = False,
 ) -> SparseRanker:
     """The ranker fit on the lists of every training text (see the module docstring), with
-    its unseen-verb ranker fit with ``unseen_l2`` (``None``: none); the role family ``rg``
-    is weighed by the main ranker with ``roles``, by the unseen-verb one with ``unseen_roles``
-    (the word × state family ``ws`` likewise with ``words`` and ``unseen_words``; the word ×
-    predicate family ``wp`` by both with ``word_predicates``). ``search_expand``: the lists
-    are made with the expanded search for a verb the lexicon lacks (``InferenceConfig``'s
-    ``search_expand``), as the envlex system then searches; ``derived_roles``: the role family
-    names an undescribed object by its tie to a described one; the meta records both;
-    ``unseen_classes``: the unseen-verb ranker weighs the verb-class family ``lx``;
-    ``relations`` / ``unseen_relations``: the main / unseen-verb ranker weighs the
-    relation-word family ``rw``; ``verb_roles``: the main ranker weighs the verb × role
-    family ``vr``;
-    ``unseen_backoff``: its lists hold verb back-off's entries beside the search's forms, as a
-    new verb's candidates do when the envlex system backs off; ``target``: what every fit puts
-    first (:data:`~envlex.model.ranker.TARGETS`); ``particles`` / ``unseen_particles``: the
-    main / unseen-verb ranker weighs the particle family ``pt``; ``names`` /
-    ``unseen_names``: the main / unseen-verb ranker weighs the object-name family ``nm``;
-    ``asks``: the main ranker weighs the asked-for family ``rq``; ``burners``: the lists'
-    burner states follow the pot (``InferenceConfig.follow_burners``, the envlex system's
-    ``[envlex] follow_burners``), so the fit sees the forms of "turn off the stove" that,
-    grounded as learned, would change nothing; ``kinds`` / ``unseen_kinds``: the main /
-    unseen-verb ranker weighs the described-kind family ``dk``.
+    its unseen-verb ranker fit with ``unseen_l2`` (``None``: none); each weighs the optional
+    indicator families ``families`` gives it (:mod:`envlex.model.ranker_families`).
+    ``search_expand``: the lists are made with the expanded search for a verb the lexicon
+    lacks (``InferenceConfig``'s ``search_expand``), as the envlex system then searches;
+    ``derived_roles``: the role family names an undescribed object by its tie to a described
+    one; the meta records both; ``unseen_backoff``: its lists hold verb back-off's entries
+    beside the search's forms, as a new verb's candidates do when the envlex system backs
+    off; ``target``: what every fit puts first (:data:`~envlex.model.ranker.TARGETS`);
+    ``burners``: the lists' burner states follow the pot (``InferenceConfig.follow_burners``,
+    the envlex system's ``[envlex] follow_burners``), so the fit sees the forms of "turn off
+    the stove" that, grounded as learned, would change nothing.
 
     Its ``meta`` also says how it ranks lists it was not fit on: the first fold of the fit
     texts held out, the ranker fit on the other lists, the mean Jaccard of its first candidate
@@ -393,36 +313,24 @@ def train_ranker(
     made = rank_lists(sources, weights, comp, cfg, jobs, progress, derived_roles, unseen_backoff)
     groups = [[items for _, items in g] for g in made]
     known = groups[:n_known]
-    drop = _dropped(roles, words, word_predicates, relations=relations, verb_roles=verb_roles,
-                    particles=particles, names=names, asks=asks, kinds=kinds)  # fmt: skip
+    drop = families.dropped()
     ranker = fit([items for g in known for items in g], l2, drop=drop, target=target)
     meta = dict(
-        ranker.meta, folds=folds, roles=roles, words=words, word_predicates=word_predicates,
-        search_expand=search_expand, derived_roles=derived_roles, target=target,
-        relations=relations, verb_roles=verb_roles, particles=particles, names=names, asks=asks,
-        burners=burners, kinds=kinds,
+        ranker.meta, folds=folds, search_expand=search_expand, derived_roles=derived_roles,
+        target=target, burners=burners, **families.meta(unseen=False),
     )  # fmt: skip
     if k > 1 and known[0]:
         meta.update(_held_out(known, l2, drop, weights, "held_out", target))
     unseen = None
     if unseen_l2 is not None:
         hidden = groups[n_known:]
-        drop = _dropped(
-            unseen_roles, unseen_words, word_predicates, unseen_classes, unseen_relations,
-            particles=unseen_particles, names=unseen_names, kinds=unseen_kinds,
-        )  # fmt: skip
+        drop = families.dropped(unseen=True)
         unseen = fit([items for g in hidden for items in g], unseen_l2, drop=drop, target=target)
         meta.update(
             unseen_lists=unseen.meta["lists"],
             unseen_l2=unseen_l2,
-            unseen_roles=unseen_roles,
-            unseen_words=unseen_words,
-            unseen_classes=unseen_classes,
-            unseen_relations=unseen_relations,
             unseen_backoff=unseen_backoff,
-            unseen_particles=unseen_particles,
-            unseen_names=unseen_names,
-            unseen_kinds=unseen_kinds,
+            **families.meta(),
         )
         if k > 1 and hidden[0]:
             meta.update(_held_out(hidden, unseen_l2, drop, weights, "unseen_held_out", target))
@@ -450,26 +358,9 @@ def unseen_rankers(
         folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
         derived=model.ranker.derived_roles, backoff=bool(meta.get("unseen_backoff", False)),
     )  # fmt: skip
-    l2, roles = float(meta["unseen_l2"]), bool(meta.get("unseen_roles", True))
-    words = bool(meta.get("unseen_words", False))
-    predicates = bool(meta.get("word_predicates", False))
-    classes = bool(meta.get("unseen_classes", False))
-    relations = bool(meta.get("unseen_relations", False))
+    l2, keep = float(meta["unseen_l2"]), Families.from_meta(meta).unseen
     target = str(meta.get("target", "closest"))
     return {
-        v: fit_unseen(
-            lists,
-            l2,
-            exclude=v,
-            roles=roles,
-            words=words,
-            predicates=predicates,
-            classes=classes,
-            target=target,
-            relations=relations,
-            particles=bool(meta.get("unseen_particles", False)),
-            names=bool(meta.get("unseen_names", False)),
-            kinds=bool(meta.get("unseen_kinds", False)),
-        ).without_verb(v)
+        v: fit_unseen(lists, l2, exclude=v, keep=keep, target=target).without_verb(v)
         for v in verbs
     }
