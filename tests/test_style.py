@@ -135,11 +135,74 @@ def test_learned_style_is_a_shaping_step_of_the_solver() -> None:
 
 @needs_veil
 def test_the_style_of_the_fit_texts(corpus) -> None:  # noqa: ANN001
-    """On VEIL-500's fit texts people walk to what they grasp nearly always, and open a closed
-    container before taking from it more often than not."""
+    """On VEIL-500's fit texts people walk to what they grasp nearly always, open a closed
+    container before taking from it more often than not, and put a thing into the microwave
+    before switching it on more often than not."""
     from envlex.evaluation.realize_eval import fit_style
 
     style = fit_style(corpus, 13)
     walks = dict(dict(style.walks)["grasp"])
     assert walks["arg0"] > 0.95 * sum(walks.values())
     assert style.opens and style.walk_roles("keep")[0] == "arg1"
+    assert style.loads_first("Microwave")
+
+
+def _appliances(*atoms) -> Environment:  # noqa: ANN002
+    objs = [
+        ObjectInfo("Robot"),
+        ObjectInfo("Mug_1", frozenset({"IsGraspable"})),
+        ObjectInfo("Kettle", frozenset({"IsGraspable"})),
+        ObjectInfo("Microwave", frozenset({"IsPlaceableIn", "Openable", "Pressable"})),
+        ObjectInfo("MicrowaveDoor"),
+        ObjectInfo("MicrowaveButton"),
+        ObjectInfo("Stove", frozenset({"Turnable"})),
+        ObjectInfo("StoveKnob_1"),
+        ObjectInfo("StoveFire_1", frozenset({"IsPlaceableOn"})),
+    ]
+    return Environment.make(objs, atoms)
+
+
+def _load_style(first: bool) -> Style:
+    """A style from segments that load the microwave and the stove before switching them on
+    (``first``) or after."""
+    load = ["moveto Mug_1", "grasp Mug_1", "moveto Microwave", "keep Mug_1 In Microwave"]
+    press = ["moveto Microwave", "press MicrowaveButton"]
+    put = ["moveto Kettle", "grasp Kettle", "moveto StoveFire_1", "keep Kettle On StoveFire_1"]
+    turn = ["moveto Stove", "turn StoveKnob_1"]
+    env = _appliances(atom("state", "Microwave", "DoorIsOpen"))
+    if first:
+        return learn_style([_segment(env, load + press), _segment(env, put + turn)])
+    return learn_style([_segment(env, press + load), _segment(env, turn + put)])
+
+
+def test_demonstrators_load_an_appliance_before_switching_it_on() -> None:
+    style = _load_style(first=True)
+    assert style.load_order == (("Microwave", 1, 0), ("Stove", 1, 0))
+    assert style.loads_first("Microwave") and style.loads_first("Stove")
+    assert not _load_style(first=False).loads_first("Microwave")
+    assert not style.loads_first("Fridge")  # a kind never seen
+    assert Style.from_json(style.to_json()) == style
+    env = _appliances(atom("state", "Microwave", "DoorIsOpen"))
+    goal = [
+        Literal(atom("In", "Mug_1", "Microwave")),
+        Literal(atom("state", "Microwave", "MicrowaveIsOn")),
+    ]
+    plan = _acts("moveto Microwave", "press MicrowaveButton", "moveto Mug_1", "grasp Mug_1")
+    plan += _acts("moveto Microwave", "keep Mug_1 In Microwave")
+    assert SIM.run(env, plan).env.holds(goal)
+    out = [str(a) for a in style.apply(env, plan, SIM, goal)]
+    assert out.index("keep Mug_1 In Microwave") < out.index("press MicrowaveButton")
+    assert SIM.run(env, [Action.parse(a) for a in out]).env.holds(goal)
+    # learned the other way round, the planner's order stays
+    other = [str(a) for a in _load_style(first=False).apply(env, plan, SIM, goal)]
+    assert other.index("press MicrowaveButton") < other.index("keep Mug_1 In Microwave")
+    # the stove: the knob is turned after the kettle is on its burner
+    goal = [Literal(atom("On", "Kettle", "StoveFire_1"))]
+    plan = _acts("moveto Stove", "turn StoveKnob_1", "moveto Kettle", "grasp Kettle")
+    plan += _acts("moveto StoveFire_1", "keep Kettle On StoveFire_1")
+    out = [str(a) for a in style.apply(env, plan, SIM, goal)]
+    assert out.index("keep Kettle On StoveFire_1") < out.index("turn StoveKnob_1")
+    # a style that loads microwaves first and says nothing of stoves leaves the knob first
+    mw = Style(load_order=(("Microwave", 3, 1),))
+    out = [str(a) for a in mw.apply(env, plan, SIM, goal)]
+    assert out.index("turn StoveKnob_1") < out.index("keep Kettle On StoveFire_1")

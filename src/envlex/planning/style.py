@@ -3,13 +3,17 @@
 A planner's plan reaches the goal in few actions, in its own order. People walk to an object
 right before they use it, sometimes walk to something they are already next to, open a
 closed container before they take something out or put something in and close it after,
-and wait after pouring or switching an appliance. :func:`learn_style` counts these habits in
+put the mug into the microwave before they switch it on (a kind of appliance at a time:
+they light a burner before the kettle is on it about as often as after), and wait after
+pouring or switching an appliance. :func:`learn_style` counts these habits in
 demonstrated segments (the fit texts' clauses) and :meth:`Style.apply` rewrites a plan by
-them: the planner's own ``moveto`` steps are set aside, each remaining action gets the walk
-the demonstrations most often make before an action of its kind (or, when it cannot run
-otherwise, the one that lets it run), opening, closing and waiting are added where the
-demonstrations do so more often than not, and the result is kept only if it runs, reaches
-the goal, and leaves the world as the planner's plan does up to ``Near`` atoms.
+them: an appliance is switched on after the plan's last load of it when demonstrators do so
+with its kind more often than not (:func:`load_before_switching`; the planner's order if
+that does not run), the planner's own ``moveto`` steps are set aside, each remaining action
+gets the walk the demonstrations most often make before an action of its kind (or, when it
+cannot run otherwise, the one that lets it run), opening, closing and waiting are added
+where the demonstrations do so more often than not, and the result is kept only if it runs,
+reaches the goal, and leaves the world as the planner's plan does up to ``Near`` atoms.
 
 It replaces the two hand-written steps of :mod:`envlex.planning.shaping`
 (``interleave_moves``, ``open_containers``); ``[planning] shaping = ["learned_style"]`` selects
@@ -20,7 +24,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,8 +33,9 @@ from envlex.errors import InputError
 from envlex.files import write_atomic
 from envlex.protocols import Simulator
 from envlex.world.action import Action
-from envlex.world.environment import ROBOT, Atom, Environment, Literal
+from envlex.world.environment import ROBOT, Atom, Environment, Literal, category_of
 from envlex.world.naming import naming
+from envlex.world.switches import burners_of, switches_of
 
 #: Where a walk before an action goes: one of the action's object arguments, or the host of
 #: its first argument (a knob's stove, a door's fridge).
@@ -39,6 +44,10 @@ ROLES: tuple[str, ...] = ("arg0", "arg1", "arg2", "host")
 NONE, OTHER = "none", "other"
 #: The share of demonstrations above which a habit is applied ("more often than not").
 THRESHOLD = 0.5
+#: The plain counts of a :class:`Style` (its fields that are one number each).
+_COUNTS: tuple[str, ...] = (
+    "redundant", "no_walk", "opened", "not_opened", "closed", "left_open",
+)  # fmt: skip
 
 
 def _near(env: Environment, obj: str) -> bool:
@@ -81,6 +90,82 @@ def _container(act: Action, env: Environment) -> str | None:
     return None
 
 
+def _switched_on(act: Action, env: Environment) -> str | None:
+    """The device a ``press`` or ``turn`` switches on in ``env`` (its knob or button sets a
+    state on it that does not hold yet: the microwave's power, a burner), else ``None``."""
+    if act.name not in ("press", "turn") or not act.args:
+        return None
+    for sw in switches_of(env).get(act.args[0], ()):
+        if sw.part == act.args[0] and sw.kind in ("knob", "button"):
+            if Atom("state", (sw.device, sw.state)) not in env.atoms:
+                return sw.device
+    return None
+
+
+def _loaded(act: Action, env: Environment) -> str | None:
+    """The device a ``keep`` puts something into or onto: the destination itself when a knob
+    or button of it switches it (the microwave), or the stove of a burner."""
+    if act.name != "keep" or len(act.args) != 3:
+        return None
+    dest = act.args[2]
+    burner = burners_of(env).get(dest)
+    if burner is not None:
+        return burner[0]
+    own = switches_of(env).get(dest, ())
+    return dest if any(sw.device == dest and sw.kind in ("knob", "button") for sw in own) else None
+
+
+def _load_order(segment: Sequence[tuple[Environment, Action]]) -> Counter[tuple[str, bool]]:
+    """Per switching on of a device that the segment also loads: the device's kind
+    (:func:`~envlex.world.environment.category_of`) and whether every load of it came
+    before."""
+    loads: dict[str, list[int]] = {}
+    ons: list[tuple[int, str]] = []
+    for i, (env, act) in enumerate(segment):
+        if (dev := _loaded(act, env)) is not None:
+            loads.setdefault(dev, []).append(i)
+        if (dev := _switched_on(act, env)) is not None:
+            ons.append((i, dev))
+    out: Counter[tuple[str, bool]] = Counter()
+    for i, dev in ons:
+        if dev in loads:
+            out[(category_of(dev), max(loads[dev]) < i)] += 1
+    return out
+
+
+def load_before_switching(
+    env: Environment,
+    acts: Sequence[Action],
+    sim: Simulator,
+    kinds: Callable[[str], bool] = lambda _kind: True,
+) -> tuple[Action, ...]:
+    """``acts`` with each action that switches on a device of a kind ``kinds`` accepts moved
+    right after the plan's last load of that device when it came before it ("press the
+    button, put the mug in" becomes "put the mug in, press the button"); ``acts`` unchanged
+    when nothing moves or the plan does not run. The walks are the style's to give, so the
+    caller rewrites the result."""
+    order = list(acts)
+    cur, info = env, []
+    for act in order:
+        info.append((_switched_on(act, cur), _loaded(act, cur)))
+        r = sim.step(cur, act)
+        if not r.applicable:
+            return tuple(acts)
+        cur = r.env
+    moved = False
+    for i in reversed(range(len(order))):
+        dev = info[i][0]
+        if dev is None or not kinds(category_of(dev)):
+            continue
+        last = max((j for j, (_, d) in enumerate(info) if d == dev and j > i), default=None)
+        if last is None:
+            continue
+        order.insert(last, order.pop(i))
+        info.insert(last, info.pop(i))
+        moved = True
+    return tuple(order) if moved else tuple(acts)
+
+
 @dataclass(frozen=True)
 class Style:
     """Counted habits of demonstrators (all counts over demonstrated actions).
@@ -91,7 +176,9 @@ class Style:
     done with no walk before them; ``opened``/``not_opened``: takings from and puttings into a
     container with a closed door, with and without opening it before (in the same segment);
     ``closed``/``left_open``: doors opened in a segment, closed again in it or not;
-    ``waits[kind]``/``kinds[kind]``: waits right after an action of ``kind``, and its count.
+    ``waits[kind]``/``kinds[kind]``: waits right after an action of ``kind``, and its count;
+    ``load_order``: per kind of device (``Microwave``, ``Stove`` for its burners), how often
+    it was switched on after every load of it in the same segment, and how often before one.
     """
 
     walks: tuple[tuple[str, tuple[tuple[str, int], ...]], ...] = ()
@@ -103,6 +190,7 @@ class Style:
     left_open: int = 0
     waits: tuple[tuple[str, int], ...] = ()
     kinds: tuple[tuple[str, int], ...] = ()
+    load_order: tuple[tuple[str, int, int], ...] = ()
 
     # --- decisions --------------------------------------------------------------------
 
@@ -133,6 +221,12 @@ class Style:
     def closes(self) -> bool:
         return self._share(self.closed, self.left_open) > THRESHOLD
 
+    def loads_first(self, kind: str) -> bool:
+        """Whether demonstrators switch a device of ``kind`` on after loading it more often
+        than not."""
+        after, before = next(((a, b) for k, a, b in self.load_order if k == kind), (0, 0))
+        return self._share(after, before) > THRESHOLD
+
     def waits_after(self, kind: str) -> bool:
         waits, n = dict(self.waits).get(kind, 0), dict(self.kinds).get(kind, 0)
         return self._share(waits, n - waits) > THRESHOLD
@@ -160,17 +254,22 @@ class Style:
             if goal is not None
             else frozenset(Literal(a) for a in target.env.atoms if a.pred == "Near")
         )
-        new = self._rewrite(env, acts, sim, need)
-        if new is None or new == acts:
-            return acts
-        res = sim.run(env, new)
 
         def core(e: Environment) -> frozenset[Atom]:
             return frozenset(a for a in e.atoms if a.pred != "Near")
 
-        if res.inapplicable or not res.env.holds(need) or core(res.env) != core(target.env):
-            return acts
-        return new
+        # the demonstrators' order of loading and switching on first, the planner's if it fails
+        orders = [load_before_switching(env, acts, sim, self.loads_first), acts]
+        for order in dict.fromkeys(orders):
+            new = self._rewrite(env, order, sim, need)
+            if new is None:
+                continue
+            if new == acts:
+                return acts
+            res = sim.run(env, new)
+            if not res.inapplicable and res.env.holds(need) and core(res.env) == core(target.env):
+                return new
+        return acts
 
     def _rewrite(
         self, env: Environment, acts: tuple[Action, ...], sim: Simulator, goal: frozenset[Literal]
@@ -259,6 +358,7 @@ class Style:
             "left_open": self.left_open,
             "waits": dict(self.waits),
             "kinds": dict(self.kinds),
+            "load_order": {k: [a, b] for k, a, b in self.load_order},
         }
 
     @classmethod
@@ -269,15 +369,15 @@ class Style:
                 (str(k), tuple(sorted((str(r), int(n)) for r, n in v.items())))
                 for k, v in sorted(data.get("walks", {}).items())
             )
-            ints = {
-                f: int(data.get(f, 0))
-                for f in ("redundant", "no_walk", "opened", "not_opened", "closed", "left_open")
-            }
+            ints = {f: int(data.get(f, 0)) for f in _COUNTS}
             waits = tuple(sorted((str(k), int(n)) for k, n in data.get("waits", {}).items()))
             kinds = tuple(sorted((str(k), int(n)) for k, n in data.get("kinds", {}).items()))
+            order = tuple(
+                sorted((str(k), int(a), int(b)) for k, (a, b) in data.get("load_order", {}).items())
+            )
         except (AttributeError, TypeError, ValueError) as exc:
             raise InputError(f"style: malformed counts ({exc})") from None
-        return cls(walks, **ints, waits=waits, kinds=kinds)
+        return cls(walks, **ints, waits=waits, kinds=kinds, load_order=order)
 
     def save(self, path: str | Path) -> None:
         write_atomic(Path(path), json.dumps(self.to_json(), indent=1, sort_keys=True) + "\n")
@@ -304,8 +404,10 @@ def learn_style(segments: Iterable[Sequence[tuple[Environment, Action]]]) -> Sty
     kinds: Counter[str] = Counter()
     waits: Counter[str] = Counter()
     c = Counter[str]()
+    order: Counter[tuple[str, bool]] = Counter()
     for seg in segments:
         seg = list(seg)
+        order.update(_load_order(seg))
         opened_here: dict[str, int] = {}
         for i, (env, act) in enumerate(seg):
             kinds[act.name] += 1
@@ -343,4 +445,5 @@ def learn_style(segments: Iterable[Sequence[tuple[Environment, Action]]]) -> Sty
         c["left_open"],
         tuple(sorted(waits.items())),
         tuple(sorted(kinds.items())),
+        tuple(sorted((k, order[(k, True)], order[(k, False)]) for k in {k for k, _ in order})),
     )
