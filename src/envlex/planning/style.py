@@ -144,6 +144,10 @@ def load_before_switching(
     button, put the mug in" becomes "put the mug in, press the button"); ``acts`` unchanged
     when nothing moves or the plan does not run. The walks are the style's to give, so the
     caller rewrites the result."""
+    if not any(a.name == "keep" for a in acts) or not any(
+        a.name in ("press", "turn") for a in acts
+    ):
+        return tuple(acts)  # nothing to reorder: spare the simulation
     order = list(acts)
     cur, info = env, []
     for act in order:
