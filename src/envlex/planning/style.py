@@ -263,7 +263,9 @@ class Style:
             return frozenset(a for a in e.atoms if a.pred != "Near")
 
         # the demonstrators' order of loading and switching on first, the planner's if it fails
-        orders = [load_before_switching(env, acts, sim, self.loads_first), acts]
+        orders = [acts]
+        if any(self.loads_first(kind) for kind, _, _ in self.load_order):
+            orders.insert(0, load_before_switching(env, acts, sim, self.loads_first))
         for order in dict.fromkeys(orders):
             new = self._rewrite(env, order, sim, need)
             if new is None:
