@@ -79,6 +79,7 @@ FEATURE_SOURCE: Mapping[str, str] = {
     "held_anaphor": "recency",
 }
 
+_NO_EVIDENCE = (0.0,) * len(FEATURES)
 # positions in a feature tuple that the absence test reads
 _WORDNET, _ALIGNMENT = FEATURES.index("wordnet"), FEATURES.index("alignment")
 
@@ -172,8 +173,12 @@ class Grounder:
     def features(
         self, desc: Description, obj: str, env: Environment, ctx: GroundingContext | None = None
     ) -> tuple[float, ...]:
-        """The feature values of :data:`FEATURES` for ``(desc, obj)``, all sources on."""
+        """The feature values of :data:`FEATURES` for ``(desc, obj)``, all sources on (none
+        for an anaphor's object that ``ctx.anaphor_objects`` leaves out)."""
         d = desc_words(desc)
+        if d.anaphor and ctx is not None and ctx.anaphor_objects:
+            if obj not in ctx.anaphor_objects:
+                return _NO_EVIDENCE
         static = self._static.get((d, obj))
         if static is None:
             n = name_words(obj)

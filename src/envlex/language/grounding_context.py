@@ -20,6 +20,9 @@ class GroundingContext:
     """
 
     recent: tuple[str, ...] = ()
+    #: When not empty, the only objects an anaphor can read: what the clause's words allow
+    #: ("turn it on": a thing with a knob or button; :func:`envlex.model.recency.switchable`).
+    anaphor_objects: frozenset[str] = frozenset()
 
     @classmethod
     def from_actions(cls, actions: Iterable[Action]) -> GroundingContext:

@@ -68,6 +68,9 @@ class EnvlexParts:
     # an anaphor reads what the previous clause named as newer than what its plan touched
     # (the ``[model] mention_recency`` reading, for the envlex rows)
     anaphora_mentions: bool = True
+    # an anaphor of a clause that switches something on or off ("turn it on") reads only
+    # things with a knob or button (model/recency.py, switchable)
+    anaphora_switches: bool = True
     # a verb the lexicon lacks is read as a known WordNet synonym of at least this score
     # ("nuke" as "microwave"; semantics/synonyms.py)
     synonyms: bool = False
@@ -137,6 +140,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-burners": "follow_burners",
     "envlex-verb-objects": "verb_objects",
     "envlex-anaphora": "anaphora_mentions",
+    "envlex-switches": "anaphora_switches",
     "envlex-synonyms": "synonyms",
 }
 
@@ -171,6 +175,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "follow_burners": "burners that follow the pot",
         "verb_objects": "verbs that name a place",
         "anaphora_mentions": "anaphora by mention",
+        "anaphora_switches": "anaphora of what switches",
         "synonyms": "reading a new verb as its synonym",
     }
     return f"envlex {'without' if getattr(base, flip) else 'with'} {names[flip]}"

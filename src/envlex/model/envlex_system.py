@@ -48,7 +48,11 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   folds, docs/model.md);
 * ``anaphora_mentions`` — after each clause, the objects its descriptions named come after
   the objects its plan touched in what an anaphor reads (``[model] mention_recency``), so
-  "microwave it" after "fill it with water" means the cup, not the tap's knob (on).
+  "microwave it" after "fill it with water" means the cup, not the tap's knob (on);
+* ``anaphora_switches`` — an anaphor of a clause that switches something on or off reads
+  only things with a knob or button: "put the mug in the microwave and turn it on" switches
+  the microwave, not the mug (on; ``[model] anaphora_switches``, :func:`envlex.model.recency.
+  switchable`).
 
 The defaults were chosen on the development split of the training texts (``envlex predict
 --dev --variant KEY`` and ``envlex new-verbs [--backoff]``; docs/model.md): the learned style
@@ -281,6 +285,8 @@ def make_envlex_system(
         system.config = replace(system.config, search_named=True)
     if chosen.anaphora_mentions:
         system.config = replace(system.config, mention_recency=True)
+    if chosen.anaphora_switches:
+        system.config = replace(system.config, anaphora_switches=True)
     if chosen.follow_burners:
         system.config = replace(system.config, follow_burners=True)
     skips: list[ClauseSkip] = []  # the absence first: its reason names what is missing

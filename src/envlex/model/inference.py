@@ -39,7 +39,7 @@ from envlex.model.features import (
     objects_described,
     reanchored,
 )
-from envlex.model.recency import mentioned_last, recent_objects
+from envlex.model.recency import mentioned_last, recent_objects, switchable
 from envlex.model.scored import Scored, clause_trace, planner_outcome, rank_order
 from envlex.model.stats import FeatureStats
 from envlex.planning.planners import PlanStatus
@@ -90,6 +90,7 @@ class InferenceConfig:
     # the most recent, its first description's last: "grab a glass, fill it" means the glass
     # even when the chosen entry also grasped a plate after it
     mention_recency: bool = False
+    anaphora_switches: bool = False  # "turn it on": a thing with a knob or button (recency.py)
     # a form's burner states follow the pot (semantics.burners; the envlex system's
     # [envlex] follow_burners, not the paper's)
     follow_burners: bool = False
@@ -132,11 +133,12 @@ Rerank = Callable[
 ClauseSkip = Callable[[Clause, Environment, Sequence[str]], str]
 
 
-def clause_context(
-    clause: Clause, env: Environment, comp: Components, recent: Sequence[str] = ()
-) -> ClauseContext:
-    """The :class:`ClauseContext` inference builds for ``clause`` in ``env``."""
+def clause_context(clause: Clause, env: Environment, comp: Components,  # fmt: skip
+                   recent: Sequence[str] = (), switches: bool = False) -> ClauseContext:
+    """The :class:`ClauseContext` of ``clause`` in ``env`` (``switches``: :func:`switchable`)."""
     gctx = comp.grounding_context(recent=tuple(recent))  # type: ignore[misc]
+    if switches and (only := switchable(clause, env, recent)):
+        gctx = replace(gctx, anaphor_objects=only)
     return ClauseContext(clause, env, comp.grounder, gctx, verb_of(clause))
 
 
@@ -240,7 +242,7 @@ def _candidates(
     recent: Sequence[str],
 ) -> Found:
     verb = verb_of(clause)
-    cc = clause_context(clause, env, comp, recent)
+    cc = clause_context(clause, env, comp, recent, cfg.anaphora_switches)
     gctx = cc.gctx
     states = stats.states or None
 
@@ -463,9 +465,8 @@ def infer(
                     )
                 )
             if not found:  # no satisfiable candidate: no actions, the next clause continues
-                tr = clause_trace(
-                    clause, None, (), calls, explored, approx, ranked, weights, known
-                )
+                tr = clause_trace(clause, None, (), calls, explored, approx, ranked, weights,
+                                  known)  # fmt: skip
                 tr.extra["planner_outcomes"] = outcomes
                 tr.extra["grounding"] = list(ground)
                 nxt.append(replace(st, traces=st.traces + (tr,)))

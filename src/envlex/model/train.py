@@ -371,7 +371,7 @@ def choose_step(
 
 #: ``[model]`` keys that only act after training (the planner budget of inference): left out
 #: of the cache key, so changing them does not retrain.
-INFERENCE_ONLY: frozenset[str] = frozenset({"beam", "max_planner_calls", "mention_recency"})
+INFERENCE_ONLY = frozenset({"beam", "max_planner_calls", "mention_recency", "anaphora_switches"})
 
 
 def code_digest() -> str:
