@@ -4,7 +4,12 @@ only when its ranker was trained so."""
 from __future__ import annotations
 
 from envlex.model.inference import InferenceConfig
-from envlex.semantics.burners import burner_renaming, follow_burners, form_following_burners
+from envlex.semantics.burners import (
+    StoveView,
+    burner_renaming,
+    follow_burners,
+    form_following_burners,
+)
 from envlex.semantics.logical_form import LexicalEntry, LogicalForm, parse_postcondition
 from envlex.world.environment import Environment, ObjectInfo, atom
 from envlex.world.switches import burners_of
@@ -78,6 +83,24 @@ def test_turning_off_moves_to_a_burner_that_burns() -> None:
     assert follow_burners(post, env) == _post("!(state Stove StoveFire2)")  # the first lit
     burning = _post("!(state Stove StoveFire3)")
     assert follow_burners(burning, env, {"Kettle"}) is burning  # it burns: kept
+
+
+def test_turning_off_the_stove_named_as_a_whole_turns_off_every_burner_that_burns() -> None:
+    """"Turn on the stove and then turn it off": the entry of turning off switched one burner
+    of two; the stove is off when none burns, as conditions read it."""
+    env = _kitchen(("state", "Stove", "StoveFire1"), ("state", "Stove", "StoveFire4"))
+    one = _post("!(state Stove StoveFire4)")
+    both = _post("!(state Stove StoveFire1) & !(state Stove StoveFire4)")
+    assert StoveView.of(env, (), {"Stove"}).follow(one) == both
+    assert StoveView.of(env, (), {"Stove"}).follow(both) is both
+    assert StoveView.of(env).follow(one) is one  # "the burner": that one
+    assert StoveView.of(env, (), {"StoveFire_4"}).follow(one) is one
+    # a form that also lights a burner of it is left as it is
+    swap = _post("!(state Stove StoveFire4) & (state Stove StoveFire2)")
+    assert StoveView.of(env, (), {"Stove"}).follow(swap) is swap
+    # the rule follows a moved burner too: burner 3 does not burn, so 1 and 4 go off
+    moved = _post("!(state Stove StoveFire3)")
+    assert StoveView.of(env, (), {"Stove"}).follow(moved) == both
 
 
 def test_a_moved_lexicon_form_keeps_its_entry_and_a_search_form_becomes_the_new_one() -> None:

@@ -353,7 +353,7 @@ def _candidates(
         explored += int(res.explored)
         pool.extend((lf, "search", 0.0) for lf in res.forms)
     if cfg.follow_burners:
-        stove = StoveView.of(env, recent)  # what every form's rewrite reads, read once
+        stove = StoveView.of(env, recent, described())  # read once for every form
         pool = [(stove.form(lf), s, o) for lf, s, o in pool]
     best: dict[frozenset, Scored] = {}
     for lf, source, offset in pool:

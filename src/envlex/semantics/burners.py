@@ -14,7 +14,10 @@ does not take it off:
 
 * a burner it lights that does not matter gives way to one that does and is not lit yet;
 * a burner it turns off that is not lit gives way to one that is, those that matter first;
-* walking up to a burner whose state moved (``Near Robot StoveFire_4``) moves with it.
+* walking up to a burner whose state moved (``Near Robot StoveFire_4``) moves with it;
+* a form that turns a burner off and lights none of the stove the clause names as a whole
+  ("turn off the stove", not "the burner") turns off every burner of it that burns: the
+  stove is off when no burner burns, as conditions read it (:mod:`envlex.world.switches`).
 
 Everything else is kept, so a form whose burners already fit (or a home without a stove, or
 a text that has put nothing on one) is returned as it is.
@@ -76,16 +79,23 @@ class StoveView:
     by_state: Mapping[tuple[str, ...], str]
     lit: frozenset[str]
     holding: frozenset[str]
+    #: the stoves the clause names as a whole ("the stove"), whose burners turn off together
+    whole: frozenset[str] = frozenset()
 
     @classmethod
-    def of(cls, env: Environment, recent: Collection[str] = ()) -> StoveView:
-        """The view of ``env`` after actions that touched ``recent``."""
+    def of(
+        cls, env: Environment, recent: Collection[str] = (), named: Collection[str] = ()
+    ) -> StoveView:
+        """The view of ``env`` after actions that touched ``recent``, for a clause whose
+        descriptions name the objects ``named`` (argmax ρ)."""
         burners = burners_of(env)
+        devices = {d for d, _ in burners.values()}
         return cls(
             burners,
             {args: b for b, args in burners.items()},
             frozenset(b for b, args in burners.items() if Atom("state", args) in env.atoms),
             frozenset(_held(env.atoms, burners, set(recent))) if burners else frozenset(),
+            frozenset(o for o in named if o in devices),
         )
 
     def renaming(self, post: Postcondition) -> dict[str, str]:
@@ -113,7 +123,7 @@ class StoveView:
         that matter (module docstring); ``post`` itself when nothing moves."""
         moved = self.renaming(post)
         if not moved:
-            return post
+            return self._all_off(post)
         out: set[Literal] = set()
         for lit in post:
             a = lit.atom
@@ -124,7 +134,25 @@ class StoveView:
                 out.add(shared_literal("Near", (ROBOT, moved[a.args[1]]), lit.positive))
             else:
                 out.add(lit)
-        return frozenset(out)
+        return self._all_off(frozenset(out))
+
+    def _all_off(self, post: Postcondition) -> Postcondition:
+        """``post`` turning off every burning burner of a stove :attr:`whole` names, when it
+        turns one of them off and lights none; ``post`` itself otherwise."""
+        if not self.whole:
+            return post
+        switched = [
+            (lit.positive, self.burners[b][0])
+            for lit in post
+            if lit.atom.pred == "state" and (b := self.by_state.get(lit.atom.args)) is not None
+        ]
+        off = {d for positive, d in switched if not positive} - {d for p, d in switched if p}
+        rest = {
+            shared_literal("state", self.burners[b], False)
+            for b in self.lit
+            if self.burners[b][0] in off & self.whole
+        }
+        return post if rest <= post else post | rest
 
     def form(self, form: LogicalForm) -> LogicalForm:
         """``form`` with the postcondition of :meth:`follow`: the same form when nothing
