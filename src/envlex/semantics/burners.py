@@ -15,9 +15,10 @@ does not take it off:
 * a burner it lights that does not matter gives way to one that does and is not lit yet;
 * a burner it turns off that is not lit gives way to one that is, those that matter first;
 * walking up to a burner whose state moved (``Near Robot StoveFire_4``) moves with it;
-* a form that turns a burner off and lights none of the stove the clause names as a whole
-  ("turn off the stove", not "the burner") turns off every burner of it that burns: the
-  stove is off when no burner burns, as conditions read it (:mod:`envlex.world.switches`).
+* where the clause names a stove as a whole ("turn off the stove", not "the burner"), a
+  form that turns one of its burners off and lights none of them turns off every one that
+  burns: the stove is off when no burner burns, as conditions read it
+  (:mod:`envlex.world.switches`).
 
 Everything else is kept, so a form whose burners already fit (or a home without a stove, or
 a text that has put nothing on one) is returned as it is.
