@@ -308,7 +308,7 @@ def test_families_round_trip_through_the_meta_and_come_from_the_config() -> None
     fam = Families.from_config(tcfg)
     assert "rw" in fam.main and "rw" not in fam.unseen and "dk" in fam.unseen
     assert fam.main == {"pt", "nm", "dk", "rw"}  # the defaults' main families, and rw
-    assert Families.from_meta(fam.meta()) == fam
+    assert Families.from_switches(fam.meta()) == fam
     assert "unseen_kinds" not in fam.meta(unseen=False) and fam.meta()["unseen_kinds"] is True
 
 

@@ -17,7 +17,7 @@ from dataclasses import replace
 from envlex.language.lexical import lemma
 from envlex.world.environment import Environment, category_of
 from envlex.world.instruction import PRONOUNS, Clause, Condition, Description
-from envlex.world.switches import switches_of
+from envlex.world.switches import POWER_KINDS, switches_of
 
 _AUX = frozenset(
     {
@@ -231,7 +231,7 @@ def default_condition_holds(condition: Condition, env: Environment) -> bool | No
 
 #: Predicate words a switch or door decides, and the kinds of control that do; a word of
 #: :data:`_NEGATIVE` means the state is unset ("the stove is off": no burner of it is lit).
-_POWER, _DOORS = frozenset({"knob", "button"}), frozenset({"door"})
+_POWER, _DOORS = POWER_KINDS, frozenset({"door"})
 _SWITCH_WORDS: dict[str, frozenset[str]] = {
     "on": _POWER,
     "off": _POWER,

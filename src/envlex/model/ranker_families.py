@@ -6,7 +6,7 @@ unseen-verb one (:data:`SWITCHES`). A family without a switch for a ranker is ne
 it: the verb × role family ``vr`` and the asked-for family ``rq`` name the verb or need its
 lexicon entries, so only the main ranker has them; the verb-class family ``lx`` is the
 unseen-verb ranker's only. The model's ``meta["ranker"]`` records each switch under its key
-(``roles``, ``unseen_roles``, ...), which is how :func:`Families.from_meta` reads them back.
+(``roles``, ``unseen_roles``, ...), which :func:`Families.from_switches` reads back.
 """
 
 from __future__ import annotations
@@ -54,8 +54,8 @@ class Families:
 
     @classmethod
     def from_switches(cls, on: Mapping[str, Any]) -> Families:
-        """The families whose switch ``on`` holds as true (a missing switch is off, but see
-        :data:`_ON_WHEN_MISSING`)."""
+        """The families whose switch ``on`` (a trained ranker's ``meta``, say) holds as true
+        (a missing switch is off, but see :data:`_ON_WHEN_MISSING`)."""
 
         def keep(side: int) -> frozenset[str]:
             out = set()
@@ -72,11 +72,6 @@ class Families:
         """From a :class:`~envlex.model.train.TrainConfig`'s ``ranker_*`` switches."""
         keys = {k for pair in SWITCHES.values() for k in pair if k is not None}
         return cls.from_switches({k: getattr(tcfg, f"ranker_{k}") for k in keys})
-
-    @classmethod
-    def from_meta(cls, meta: Mapping[str, Any]) -> Families:
-        """From a trained ranker's ``meta`` (the switches it was trained with)."""
-        return cls.from_switches(meta)
 
     def dropped(self, unseen: bool = False) -> tuple[str, ...]:
         """The families the main (or, with ``unseen``, the unseen-verb) ranker is fit without."""

@@ -358,7 +358,7 @@ def unseen_rankers(
         folds=int(meta.get("folds", 3)), jobs=jobs, progress=progress,
         derived=model.ranker.derived_roles, backoff=bool(meta.get("unseen_backoff", False)),
     )  # fmt: skip
-    l2, keep = float(meta["unseen_l2"]), Families.from_meta(meta).unseen
+    l2, keep = float(meta["unseen_l2"]), Families.from_switches(meta).unseen
     target = str(meta.get("target", "closest"))
     return {
         v: fit_unseen(lists, l2, exclude=v, keep=keep, target=target).without_verb(v)

@@ -51,8 +51,4 @@ def switchable(clause: Clause, env: Environment, recent: Sequence[str]) -> froze
     if not SWITCH_PARTICLES & set(clause_particles(clause)):
         return frozenset()
     controls = switches_of(env)
-    return frozenset(
-        o
-        for o in (*recent, *env.held)
-        if any(s.kind in ("knob", "button") for s in controls.get(o, ()))
-    )
+    return frozenset(o for o in (*recent, *env.held) if any(s.power for s in controls.get(o, ())))

@@ -96,7 +96,7 @@ def _switched_on(act: Action, env: Environment) -> str | None:
     if act.name not in ("press", "turn") or not act.args:
         return None
     for sw in switches_of(env).get(act.args[0], ()):
-        if sw.part == act.args[0] and sw.kind in ("knob", "button"):
+        if sw.part == act.args[0] and sw.power:
             if Atom("state", (sw.device, sw.state)) not in env.atoms:
                 return sw.device
     return None
@@ -112,7 +112,7 @@ def _loaded(act: Action, env: Environment) -> str | None:
     if burner is not None:
         return burner[0]
     own = switches_of(env).get(dest, ())
-    return dest if any(sw.device == dest and sw.kind in ("knob", "button") for sw in own) else None
+    return dest if any(sw.device == dest and sw.power for sw in own) else None
 
 
 def _load_order(segment: Sequence[tuple[Environment, Action]]) -> Counter[tuple[str, bool]]:

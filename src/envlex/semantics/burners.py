@@ -99,14 +99,18 @@ class StoveView:
             frozenset(o for o in named if o in devices),
         )
 
-    def renaming(self, post: Postcondition) -> dict[str, str]:
-        """The burners of ``post``'s state literals that :meth:`follow` moves, each to the
-        burner it moves to (empty when ``post`` fits)."""
-        switched = {
+    def switched(self, post: Postcondition) -> set[tuple[bool, str]]:
+        """``(lights, burner)`` for each of ``post``'s burner state literals."""
+        return {
             (lit.positive, self.by_state[lit.atom.args])
             for lit in post
             if lit.atom.pred == "state" and lit.atom.args in self.by_state
         }
+
+    def renaming(self, post: Postcondition) -> dict[str, str]:
+        """The burners of ``post``'s state literals that :meth:`follow` moves, each to the
+        burner it moves to (empty when ``post`` fits)."""
+        switched = self.switched(post)
         if not switched:
             return {}
         placed = _held((lit.atom for lit in post if lit.positive), self.burners)
@@ -142,16 +146,12 @@ class StoveView:
         turns one of them off and lights none; ``post`` itself otherwise."""
         if not self.whole:
             return post
-        switched = [
-            (lit.positive, self.burners[b][0])
-            for lit in post
-            if lit.atom.pred == "state" and (b := self.by_state.get(lit.atom.args)) is not None
-        ]
-        off = {d for positive, d in switched if not positive} - {d for p, d in switched if p}
+        stoves = {(lights, self.burners[b][0]) for lights, b in self.switched(post)}
+        off = {d for lights, d in stoves if not lights and (True, d) not in stoves} & self.whole
         rest = {
             shared_literal("state", self.burners[b], False)
             for b in self.lit
-            if self.burners[b][0] in off & self.whole
+            if self.burners[b][0] in off
         }
         return post if rest <= post else post | rest
 

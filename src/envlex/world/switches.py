@@ -16,6 +16,9 @@ from envlex.world.environment import Environment, ObjectInfo
 from envlex.world.last import LastByIdentity
 from envlex.world.naming import wiring
 
+#: The kinds of control that switch a device on or off (a door opens it).
+POWER_KINDS: frozenset[str] = frozenset({"knob", "button"})
+
 
 @dataclass(frozen=True)
 class Switch:
@@ -26,6 +29,11 @@ class Switch:
     part: str
     device: str
     state: str
+
+    @property
+    def power(self) -> bool:
+        """Whether it switches its device on or off (a knob or button, not a door)."""
+        return self.kind in POWER_KINDS
 
 
 def switches_of(env: Environment) -> Mapping[str, tuple[Switch, ...]]:
@@ -77,4 +85,3 @@ def _burners(env: Environment) -> Mapping[str, tuple[str, str]]:
             if sw.kind == "knob" and lit in env.names:
                 out[lit] = (sw.device, sw.state)
     return out
-
