@@ -3,7 +3,7 @@ only when its ranker was trained so."""
 
 from __future__ import annotations
 
-from envlex.model.inference import InferenceConfig
+from envlex.model.components import InferenceConfig
 from envlex.semantics.burners import (
     StoveView,
     burner_renaming,

@@ -17,8 +17,8 @@ from envlex.model.choice import (
     softmax,
 )
 from envlex.model.features import N_FEATURES
-from envlex.model.inference import Scored
 from envlex.model.ranker import Reranker, SparseRanker
+from envlex.model.scored import Scored
 from envlex.world.environment import Literal, atom
 from envlex.world.instruction import Clause, Description, Relation
 

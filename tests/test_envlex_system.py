@@ -8,6 +8,7 @@ from test_inference import FakePlanner, comps, kitchen, text, weights
 
 from envlex.errors import InputError
 from envlex.evaluation.rows import ENVLEX_ROWS, ROW_KEYS, select_rows
+from envlex.model.components import InferenceConfig
 from envlex.model.envlex_system import (
     ABLATIONS,
     EnvlexParts,
@@ -17,7 +18,7 @@ from envlex.model.envlex_system import (
     training_config,
 )
 from envlex.model.features import FeatureStats
-from envlex.model.inference import InferenceConfig, infer
+from envlex.model.inference import infer
 from envlex.semantics.lexicon import Lexicon
 from envlex.semantics.logical_form import LexicalEntry, parse_postcondition
 from envlex.world.instruction import Clause, Description

@@ -53,8 +53,9 @@ def test_inference_carries_out_an_idle_verb_as_nothing_and_the_rest_as_before() 
     form (picking the cup up again) is carried out."""
     from test_inference import FakePlanner, comps, kitchen, lf, text, weights
 
+    from envlex.model.components import InferenceConfig
     from envlex.model.features import FeatureStats
-    from envlex.model.inference import InferenceConfig, infer
+    from envlex.model.inference import infer
     from envlex.semantics.lexicon import Lexicon
 
     wait = Clause("wait")

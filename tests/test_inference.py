@@ -9,8 +9,9 @@ import pytest
 from conftest import needs_veil
 from fakes import EffectSimulator, HeadGrounder
 
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.features import INDEX, N_FEATURES
-from envlex.model.inference import Components, InferenceConfig, infer
+from envlex.model.inference import infer
 from envlex.model.stats import FeatureStats
 from envlex.model.systems import make_model_system
 from envlex.model.train import Model, build_instances, train_model

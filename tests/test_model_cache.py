@@ -17,7 +17,7 @@ def test_key_covers_the_split() -> None:
 
 
 def test_cached_model_with_another_split_is_retrained(tmp_path, monkeypatch) -> None:  # noqa: ANN001
-    from envlex.model.inference import Components
+    from envlex.model.components import Components
     from envlex.world.demo_set import demo_corpus
 
     corpus = demo_corpus()

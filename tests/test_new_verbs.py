@@ -18,9 +18,9 @@ from envlex.evaluation.new_verbs import (
     verb_cases,
 )
 from envlex.language.grounding import Grounder
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.dev import dev_split
 from envlex.model.features import FeatureStats
-from envlex.model.inference import Components, InferenceConfig
 from envlex.model.train import train_model
 from envlex.semantics.lexicon import induce_lexicon, training_instances
 

@@ -8,7 +8,6 @@ from test_inference import kitchen, lf
 
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import ANY_VERB, FAMILIES, indicators, rank_context
-from envlex.model.inference import Scored
 from envlex.model.ranker import (
     RankItem,
     Reranker,
@@ -17,6 +16,7 @@ from envlex.model.ranker import (
     item_score,
     top1_quality,
 )
+from envlex.model.scored import Scored
 from envlex.world.environment import Literal
 from envlex.world.instruction import Clause, Description
 

@@ -11,8 +11,8 @@ from test_inference import kitchen, lf
 
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import indicators, rank_context
-from envlex.model.inference import Scored
 from envlex.model.ranker import Reranker, SparseRanker
+from envlex.model.scored import Scored
 from envlex.world.instruction import Clause, Description
 
 FEATS = np.zeros(N_FEATURES)

@@ -20,7 +20,7 @@ from envlex.evaluation.relatives import (
     unseen_relatives,
 )
 from envlex.language.lexical import synsets
-from envlex.model.inference import InferenceConfig
+from envlex.model.components import InferenceConfig
 from envlex.semantics.synonyms import SynonymReading
 from envlex.world.instruction import Clause
 

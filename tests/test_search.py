@@ -171,7 +171,8 @@ def test_expanded_search_is_used_for_a_verb_without_entries_only():
         calls.append(kw.get("expand"))
         return search(*args, **kw)
 
-    from envlex.model.inference import Components, InferenceConfig, candidates
+    from envlex.model.components import Components, InferenceConfig
+    from envlex.model.inference import candidates
     from envlex.model.stats import FeatureStats
     from envlex.semantics.lexicon import Lexicon
     from envlex.semantics.logical_form import LexicalEntry

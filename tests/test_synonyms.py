@@ -6,10 +6,10 @@ import pytest
 from test_inference import FakePlanner, comps, kitchen, text, weights
 
 from envlex.errors import InputError
+from envlex.model.components import InferenceConfig
 from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.envlex_system import Reading
 from envlex.model.features import FeatureStats
-from envlex.model.inference import InferenceConfig
 from envlex.model.systems import ModelSystem
 from envlex.pipeline.core import carry_out
 from envlex.semantics.lexicon import Lexicon

@@ -30,8 +30,8 @@ import numpy as np
 from envlex.language.grounding import GroundingContext
 from envlex.language.lexical import verb_key
 from envlex.language.verbs import VerbParams
+from envlex.model.components import InferenceConfig
 from envlex.model.features import ClauseContext, env_mask, features
-from envlex.model.inference import InferenceConfig
 from envlex.model.stats import FeatureStats, PostInstance, instances_from_examples
 from envlex.model.train import prior_weights
 from envlex.protocols import Grounder

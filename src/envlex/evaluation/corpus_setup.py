@@ -22,9 +22,9 @@ from envlex.language.grounding import Grounder, GroundingContext, grounding_gold
 from envlex.language.lexical import verb_key
 from envlex.language.parse import clauses_for
 from envlex.model.candidate_memo import CandidateMemo
+from envlex.model.components import Components
 from envlex.model.envlex_parts import EnvlexParts, parts_for, training_config
 from envlex.model.envlex_system import make_envlex_system
-from envlex.model.inference import Components
 from envlex.model.systems import make_model_system
 from envlex.model.train import Model, load_or_train
 from envlex.planning.solve import GoalSolver, PlanningConfig, memo_stats

@@ -49,10 +49,11 @@ from envlex.evaluation.protocol_setup import (
 )
 from envlex.language.compounds import compound_descriptions
 from envlex.language.lexical import verb_key
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.execute import first_satisfiable
 from envlex.model.features import FeatureStats
-from envlex.model.inference import Components, InferenceConfig, candidates, recent_objects
+from envlex.model.inference import candidates, recent_objects
 from envlex.model.ranker import Reranker, SparseRanker
 from envlex.model.ranker_train import unseen_rankers
 from envlex.model.stats import hide_verb, instances_from_examples

@@ -9,8 +9,8 @@ from collections.abc import Callable, Iterable, Sized
 from dataclasses import replace
 from typing import Any
 
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.envlex_parts import EnvlexParts
-from envlex.model.inference import Components, InferenceConfig
 from envlex.model.ranker import Reranker, SparseRanker
 
 

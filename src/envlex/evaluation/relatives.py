@@ -49,9 +49,9 @@ from envlex.evaluation.protocol_setup import (
     synonym_score,
 )
 from envlex.language.lexical import verb_key
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.features import FeatureStats
-from envlex.model.inference import Components, InferenceConfig
 from envlex.protocols import Lexicon
 from envlex.workers import ordered_map
 from envlex.world.environment import Environment

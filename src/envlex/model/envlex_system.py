@@ -71,6 +71,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from envlex.errors import InputError
 from envlex.language.compounds import compound_descriptions
+from envlex.model.components import ClauseSkip
 from envlex.model.envlex_parts import (
     ABLATIONS,
     EnvlexParts,
@@ -78,7 +79,6 @@ from envlex.model.envlex_parts import (
     parts_for,
     training_config,
 )
-from envlex.model.inference import ClauseSkip
 from envlex.model.ranker import Reranker
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model

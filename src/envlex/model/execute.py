@@ -13,7 +13,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from envlex.model.inference import Components, InferenceConfig, Scored
+from envlex.model.components import Components, InferenceConfig
+from envlex.model.scored import Scored
 from envlex.world.action import Action
 from envlex.world.environment import Environment, Literal
 

@@ -13,9 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from envlex.model.indicators import FAMILIES, OPTIONAL_FAMILIES
+
+if TYPE_CHECKING:  # model.train imports the ranker's training, which imports this module
+    from envlex.model.train import TrainConfig
 
 #: family → (its main ranker's switch, its unseen-verb ranker's switch); ``None``: that
 #: ranker never weighs it. ``wp`` has one switch for both.
@@ -68,7 +71,7 @@ class Families:
         return cls(keep(0), keep(1))
 
     @classmethod
-    def from_config(cls, tcfg: object) -> Families:
+    def from_config(cls, tcfg: TrainConfig) -> Families:
         """From a :class:`~envlex.model.train.TrainConfig`'s ``ranker_*`` switches."""
         keys = {k for pair in SWITCHES.values() for k in pair if k is not None}
         return cls.from_switches({k: getattr(tcfg, f"ranker_{k}") for k in keys})

@@ -29,14 +29,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.features import FeatureStats, objects_described
 from envlex.model.indicators import ANY_VERB, indicators, rank_context
-from envlex.model.inference import (
-    Components,
-    InferenceConfig,
-    candidates,
-    recent_objects,
-)
+from envlex.model.inference import candidates, recent_objects
 from envlex.model.ranker import RankItem, SparseRanker, fit, item_score, top1_quality
 from envlex.model.ranker_families import DEFAULT_FAMILIES, Families, dropped
 from envlex.model.stats import PostInstance, hide_verb, instances_from_examples

@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from envlex.errors import InputError
-from envlex.model.inference import Components, InferenceConfig, infer
+from envlex.model.components import Components, InferenceConfig
+from envlex.model.inference import infer
 from envlex.model.stats import FeatureStats
 from envlex.model.train import Model
 from envlex.planning.solve import PlanningConfig

@@ -21,8 +21,8 @@ import numpy as np
 from envlex.errors import InputError
 from envlex.language.grounding import Grounder, grounding_gold
 from envlex.model import crf
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.features import FEATURE_NAMES, N_FEATURES, FeatureStats, env_mask
-from envlex.model.inference import Components, InferenceConfig
 from envlex.model.ranker import TARGETS, SparseRanker
 from envlex.model.tuning import (
     PRIOR_WEIGHTS,

@@ -19,14 +19,10 @@ import numpy as np
 
 from envlex.language.grounding import GroundingContext
 from envlex.model import crf
+from envlex.model.components import Components, InferenceConfig
 from envlex.model.features import INDEX, N_FEATURES, ClauseContext, FeatureStats, features
-from envlex.model.inference import (
-    Components,
-    InferenceConfig,
-    Scored,
-    candidates,
-    recent_objects,
-)
+from envlex.model.inference import candidates, recent_objects
+from envlex.model.scored import Scored
 from envlex.protocols import Lexicon
 from envlex.semantics.logical_form import LogicalForm
 from envlex.workers import ordered_map

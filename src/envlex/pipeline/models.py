@@ -19,7 +19,7 @@ from typing import Any
 from envlex.config import cache_dir
 from envlex.errors import InputError
 from envlex.language.grounding import Grounder
-from envlex.model.inference import Components
+from envlex.model.components import Components
 from envlex.model.loaded import loaded_path, read_loaded, write_loaded
 from envlex.model.store import StoredModel, load_model, model_from_document
 from envlex.model.train import load_or_train, model_path

@@ -16,8 +16,8 @@ from envlex.config import cache_dir
 from envlex.evaluation.new_verbs import NewVerbReport, new_verb_report
 from envlex.evaluation.relatives import relative_report
 from envlex.evaluation.result_cache import ResultCache, result_key, run_context
+from envlex.model.components import Components
 from envlex.model.envlex_parts import EnvlexParts
-from envlex.model.inference import Components
 from envlex.pipeline.core import Pipeline
 from envlex.protocols import Grounder
 from envlex.world.corpus_check import corpus_digest

@@ -21,6 +21,7 @@ from envlex.config import cache_dir
 from envlex.errors import InputError
 from envlex.evaluation.metrics import end, ied, jaccard
 from envlex.language.lexical import verb_key
+from envlex.model.components import Components
 from envlex.model.dev import (
     clause_diagnostics,
     dev_folds,
@@ -29,7 +30,6 @@ from envlex.model.dev import (
     summarize,
 )
 from envlex.model.envlex_parts import ABLATIONS, EnvlexParts, parts_for, training_config
-from envlex.model.inference import Components
 from envlex.model.store import StoredModel
 from envlex.model.systems import ModelSystem
 from envlex.pipeline.core import Pipeline
