@@ -74,6 +74,7 @@ def protocol_reranker(ranker: SparseRanker, parts: EnvlexParts) -> Reranker:
         changes_only=parts.mbr_changes,
         undone_last=parts.undone_last,
         particle_last=parts.particle_last,
+        singular_roles=parts.singular_roles,
     )
 
 
@@ -90,6 +91,7 @@ def choice_meta(rerank: Reranker | None, parts: EnvlexParts, ranker: bool) -> di
         "relation_first": rerank is not None and rerank.relation_first,
         "number_agreement": rerank is not None and rerank.agree_number,
         "hold_described": rerank is not None and rerank.hold_described,
+        "singular_roles": rerank is not None and rerank.singular_roles,
         "undone_last": rerank is not None and rerank.undone_last,
         "particle_last": rerank is not None and rerank.particle_last,
         "follow_burners": ranker and parts.follow_burners,

@@ -267,6 +267,48 @@ def held_described(
     return _stable_by(ranked, [other(c) for c in ranked])
 
 
+def singular_roles(
+    ranked: Sequence[Scored], clause: Clause, env: Environment, described: Mapping[str, str]
+) -> list[Scored]:
+    """``ranked`` with the candidates that do to another object what they do to the object
+    of a singular description last (in their order otherwise); unchanged when every
+    candidate or none does. "Wash the mug" got the entry of "wash the dishes", whose
+    demonstrator filled every dish: mapped here, the glass, a cup and the kettle are filled
+    too, each by the literal that fills the mug (``(state X Water)``). :func:`number_agreement`
+    counts objects by kind and lets these pass. An object does what the described one does
+    when a literal the form makes true or false differs from one over the described object
+    only in that object, and no description names it; walking to things (``Near``) does
+    nothing to them. A plural description or an anaphor allows any number."""
+    singular = set()
+    for k, obj in by_description(described).items():
+        if k < len(clause.descriptions):
+            d = clause.descriptions[k]
+            if not (d.anaphor or plural(d)):
+                singular.add(obj)
+    if not singular:
+        return list(ranked)
+    named = set(described)
+
+    def many(c: Scored) -> bool:
+        done = [
+            lit
+            for lit in c.form.postcondition
+            if lit.atom.pred != "Near" and not env.holds([lit])
+        ]
+        patterns: dict[tuple[str, bool, tuple[str, ...], int], set[str]] = {}
+        for lit in done:
+            for i, x in enumerate(lit.atom.args):
+                if x == ROBOT:
+                    continue
+                rest = lit.atom.args[:i] + ("?",) + lit.atom.args[i + 1 :]
+                patterns.setdefault((lit.atom.pred, lit.positive, rest, i), set()).add(x)
+        return any(
+            objs & singular and objs - named for objs in patterns.values() if len(objs) > 1
+        )
+
+    return _stable_by(ranked, [many(c) for c in ranked])
+
+
 def undone_last(
     ranked: Sequence[Scored], clause: Clause, described: Mapping[str, str]
 ) -> list[Scored]:

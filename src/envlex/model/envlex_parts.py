@@ -49,6 +49,9 @@ class EnvlexParts:
     # candidates with more objects of a described kind than the text names ("take the book":
     # both books) last
     number_agreement: bool = True
+    # candidates that do to another object what they do to a singularly described one last
+    # ("wash the mug" with the entry of "wash the dishes": not the glass and the kettle too)
+    singular_roles: bool = False
     # "the bag of chips" as one description when one object is named by both words
     compounds: bool = True
     # candidates that end holding a graspable object the text does not name last
@@ -134,6 +137,7 @@ ABLATIONS: Mapping[str, str | None] = {
     "envlex-absent": "skip_absent",
     "envlex-idle": "idle_verbs",
     "envlex-number": "number_agreement",
+    "envlex-singular": "singular_roles",
     "envlex-compounds": "compounds",
     "envlex-hold": "hold_described",
     "envlex-undone": "undone_last",
@@ -169,6 +173,7 @@ def ablation_label(key: str, base: EnvlexParts) -> str:
         "skip_absent": "skipping what the home lacks",
         "idle_verbs": "doing nothing for verbs never demonstrated with a change",
         "number_agreement": "number agreement",
+        "singular_roles": "one object for a singular description",
         "compounds": "compound descriptions",
         "hold_described": "holding only what the text names",
         "undone_last": "undoing what the words ask last",

@@ -30,6 +30,9 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
 * ``number_agreement`` — with the sparse ranker, candidates that involve more objects of a
   described kind than the text names go last (:func:`envlex.model.choice.number_agreement`;
   on: neutral on the development split, and "take the book" takes one book);
+* ``singular_roles`` — with the sparse ranker, after that, candidates that do to another
+  object what they do to the object of a singular description go last
+  (:func:`envlex.model.choice.singular_roles`; "wash the mug" washes the mug only);
 * ``compounds`` — two descriptions joined by "of" that one object of the home is named by
   ("the bag of chips") are one description
   (:func:`envlex.language.compounds.compound_descriptions`; on: neutral on the development
@@ -278,6 +281,7 @@ def make_envlex_system(
             changes_only=chosen.mbr_changes,
             undone_last=chosen.undone_last,
             particle_last=chosen.particle_last,
+            singular_roles=chosen.singular_roles,
         )
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)

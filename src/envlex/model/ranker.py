@@ -32,6 +32,7 @@ from envlex.model.choice import (
     held_described,
     number_agreement,
     relation_first,
+    singular_roles,
     target_first,
     undone_last,
     verb_named_first,
@@ -346,8 +347,10 @@ class Reranker:
     ``agree_number``: before that, those that involve more objects of a described kind than
     the text names go last (:func:`envlex.model.choice.number_agreement`); ``hold_described``:
     before that, those that end holding a graspable object no description names
-    (:func:`envlex.model.choice.held_described`). ``verb_objects``: those that put the object
-    in or on the place the verb names come first, for a known verb too
+    (:func:`envlex.model.choice.held_described`). ``singular_roles``: after number
+    agreement, those that do to another object what they do to a singularly described one
+    (:func:`envlex.model.choice.singular_roles`). ``verb_objects``: those
+    that put the object in or on the place the verb names come first, for a known verb too
     (:func:`envlex.model.choice.verb_named_first`). ``by_kind``: the expected Jaccard counts
     objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`);
     ``open_kinds``: only those of a category no description of the clause names.
@@ -377,6 +380,7 @@ class Reranker:
     changes_only: bool = False
     undone_last: bool = False
     particle_last: bool = False
+    singular_roles: bool = False
 
     @cached_property
     def relatedness(self) -> VerbRelatedness:
@@ -443,6 +447,8 @@ class Reranker:
             ordered = held_described(ordered, env, described or {})
         if self.agree_number:
             ordered = number_agreement(ordered, clause, described or {})
+        if self.singular_roles:
+            ordered = singular_roles(ordered, clause, env, described or {})
         if self.undone_last:
             ordered = undone_last(ordered, clause, described or {})
         if self.particle_last:
