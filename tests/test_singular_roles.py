@@ -67,12 +67,13 @@ def test_the_reranker_applies_it_only_when_asked() -> None:
 
 def test_the_switch_reaches_the_protocols_and_its_table_row() -> None:
     parts = EnvlexParts.from_config({"singular_roles": True})
-    assert parts.singular_roles and not EnvlexParts().singular_roles
+    assert parts.singular_roles and EnvlexParts().singular_roles  # the default
+    assert not EnvlexParts.from_config({"singular_roles": False}).singular_roles
     ranker = SparseRanker(np.zeros(N_FEATURES), (), np.array([]))
     rerank = protocol_reranker(ranker, parts)
     assert rerank.singular_roles
     assert choice_meta(rerank, parts, True)["singular_roles"] is True
     assert ABLATIONS["envlex-singular"] == "singular_roles"
     assert ablation_label("envlex-singular", EnvlexParts()) == (
-        "envlex with one object for a singular description"
+        "envlex without one object for a singular description"
     )

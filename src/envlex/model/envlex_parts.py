@@ -51,7 +51,7 @@ class EnvlexParts:
     number_agreement: bool = True
     # candidates that do to another object what they do to a singularly described one last
     # ("wash the mug" with the entry of "wash the dishes": not the glass and the kettle too)
-    singular_roles: bool = False
+    singular_roles: bool = True
     # "the bag of chips" as one description when one object is named by both words
     compounds: bool = True
     # candidates that end holding a graspable object the text does not name last

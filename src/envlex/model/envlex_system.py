@@ -32,7 +32,8 @@ Each part is a switch of the ``[envlex]`` table, so its contribution can be meas
   on: neutral on the development split, and "take the book" takes one book);
 * ``singular_roles`` — with the sparse ranker, after that, candidates that do to another
   object what they do to the object of a singular description go last
-  (:func:`envlex.model.choice.singular_roles`; "wash the mug" washes the mug only);
+  (:func:`envlex.model.choice.singular_roles`; on: neutral on the development split, and
+  "wash the mug" washes the mug only);
 * ``compounds`` — two descriptions joined by "of" that one object of the home is named by
   ("the bag of chips") are one description
   (:func:`envlex.language.compounds.compound_descriptions`; on: neutral on the development
