@@ -279,7 +279,7 @@ def singular_roles(
     when a literal the form makes true or false differs from one over the described object
     only in that object, and no description names it; walking to things (``Near``) does
     nothing to them. A plural description or an anaphor allows any number."""
-    singular = set()
+    singular: set[str] = set()
     for k, obj in by_description(described).items():
         if k < len(clause.descriptions):
             d = clause.descriptions[k]

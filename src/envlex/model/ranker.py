@@ -349,8 +349,8 @@ class Reranker:
     before that, those that end holding a graspable object no description names
     (:func:`envlex.model.choice.held_described`). ``singular_roles``: after number
     agreement, those that do to another object what they do to a singularly described one
-    (:func:`envlex.model.choice.singular_roles`). ``verb_objects``: those
-    that put the object in or on the place the verb names come first, for a known verb too
+    go last (:func:`envlex.model.choice.singular_roles`). ``verb_objects``: those that put
+    the object in or on the place the verb names come first, for a known verb too
     (:func:`envlex.model.choice.verb_named_first`). ``by_kind``: the expected Jaccard counts
     objects of one category as interchangeable (:func:`envlex.model.choice.kind_keys`);
     ``open_kinds``: only those of a category no description of the clause names.
