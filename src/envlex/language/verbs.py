@@ -110,6 +110,10 @@ class _Sense:
     form: str  # the lemma it was read from ("turn_on")
 
 
+#: The particles that say whether something is to run ("turn *off* the stove", "turn it on").
+SWITCH_PARTICLES: frozenset[str] = frozenset({"on", "off"})
+
+
 def clause_particles(clause: Clause) -> tuple[str, ...]:
     """The clause's verb particles: ``Clause.particles``, else read from its sentence.
 

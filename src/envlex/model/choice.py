@@ -29,7 +29,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from envlex.language.verbs import clause_particles
+from envlex.language.verbs import SWITCH_PARTICLES, clause_particles
 from envlex.model.features import relation_pairs
 from envlex.model.indicators import powered
 from envlex.model.scored import Scored, rank_order
@@ -224,11 +224,7 @@ def number_agreement(
     second book to the home's other one, and both would be taken. A plural description
     ("the books") or an anaphor allows any number of its kind."""
     allowed: dict[str, float] = {}
-    for k, obj in by_description(described).items():
-        if k >= len(clause.descriptions):
-            continue
-        d = clause.descriptions[k]
-        many = d.anaphor or plural(d)
+    for obj, many in described_numbers(clause, described):
         kind = category_of(obj)
         allowed[kind] = float("inf") if many else allowed.get(kind, 0.0) + 1
     if not allowed:
@@ -279,12 +275,7 @@ def singular_roles(
     when a literal the form makes true or false differs from one over the described object
     only in that object, and no description names it; walking to things (``Near``) does
     nothing to them. A plural description or an anaphor allows any number."""
-    singular: set[str] = set()
-    for k, obj in by_description(described).items():
-        if k < len(clause.descriptions):
-            d = clause.descriptions[k]
-            if not (d.anaphor or plural(d)):
-                singular.add(obj)
+    singular = {obj for obj, many in described_numbers(clause, described) if not many}
     if not singular:
         return list(ranked)
     named = set(described)
@@ -349,7 +340,7 @@ def against_particle_last(ranked: Sequence[Scored], clause: Clause) -> list[Scor
     :func:`~envlex.model.indicators.powered`), for "turn *on*" those that switch something
     off. Unchanged without "on" or "off" (or with both), or when every candidate or none
     does."""
-    particles = set(clause_particles(clause)) & {"on", "off"}
+    particles = set(clause_particles(clause)) & SWITCH_PARTICLES
     if len(particles) != 1:
         return list(ranked)
     on = "on" in particles
@@ -367,6 +358,18 @@ def by_description(described: Mapping[str, str]) -> dict[int, str]:
     """:func:`~envlex.model.features.described_objects`' answer by description: k → the
     best object of description k."""
     return {int(role[1:]): o for o, role in described.items() if role[1:].isdigit()}
+
+
+def described_numbers(clause: Clause, described: Mapping[str, str]) -> list[tuple[str, bool]]:
+    """``(object, many)`` for each description of ``clause`` that :func:`by_description`
+    grounds: ``many`` when the description allows any number of objects (a plural or an
+    anaphor), else it names one."""
+    out = []
+    for k, obj in by_description(described).items():
+        if k < len(clause.descriptions):
+            d = clause.descriptions[k]
+            out.append((obj, d.anaphor or plural(d)))
+    return out
 
 
 def _holding_first(ranked: Sequence[Scored], targets: Sequence[Literal]) -> list[Scored]:

@@ -74,7 +74,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 from envlex.language.lexical import synsets, verb_key
-from envlex.language.verbs import clause_particles
+from envlex.language.verbs import SWITCH_PARTICLES, clause_particles
 from envlex.semantics.logical_form import LogicalForm, is_var, substitute
 from envlex.world.environment import ROBOT, Atom, Literal, category_of, part_of
 from envlex.world.instruction import Clause
@@ -305,13 +305,9 @@ def _particle_indicators(particles: Iterable[str], post: Iterable[Literal]) -> l
             out.append(f"pt|{p}|{sign}{lit.atom.args[1]}")
             if p in state_words(lit.atom.args[1]):
                 out.append(f"pt|{p}|{sign}match")
-            if p in _POWER_PARTICLES and powered(lit.atom.args[1]):
+            if p in SWITCH_PARTICLES and powered(lit.atom.args[1]):
                 out.append(f"pt|{p}|{sign}power")
     return out
-
-
-#: The particles that say whether an appliance is to run ("turn *off* the stove").
-_POWER_PARTICLES = frozenset({"on", "off"})
 
 
 @lru_cache(maxsize=1024)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from envlex.language.verbs import clause_particles
+from envlex.language.verbs import SWITCH_PARTICLES, clause_particles
 from envlex.semantics.logical_form import LogicalForm
 from envlex.world.action import Action
 from envlex.world.environment import ROBOT, Environment
@@ -35,10 +35,6 @@ def mentioned_last(
     said = tuple(o for o in reversed(ground) if o is not None and o in objs)
     out = recent + said
     return out[-limit:] if limit > 0 else ()
-
-
-#: The particles of a clause that switches something ("turn it on", "switch them off").
-SWITCH_PARTICLES = frozenset({"on", "off"})
 
 
 def switchable(clause: Clause, env: Environment, recent: Sequence[str]) -> frozenset[str]:
