@@ -11,7 +11,7 @@ from typing import Any
 
 from envlex.model.components import Components, InferenceConfig
 from envlex.model.envlex_parts import EnvlexParts
-from envlex.model.ranker import Reranker, SparseRanker
+from envlex.model.ranker import Reranker, SparseRanker, reranker_of
 
 
 def dev_setup(
@@ -61,21 +61,7 @@ def protocol_reranker(ranker: SparseRanker, parts: EnvlexParts) -> Reranker:
     """The envlex system's ranking and choice as the protocols apply them: ``ranker`` with
     its expected-Jaccard choice and the orderings of ``parts`` (not ``verb_objects``'
     ordering, ``relation_target`` or ``mbr_hypotheses``, which the protocols leave out)."""
-    return Reranker(
-        ranker,
-        parts.mbr,
-        parts.mbr_temperature,
-        parts.relation_first,
-        parts.number_agreement,
-        parts.hold_described,
-        by_kind=parts.mbr_by_kind,
-        relatives=parts.relative_ranking,
-        open_kinds=parts.mbr_open_kinds,
-        changes_only=parts.mbr_changes,
-        undone_last=parts.undone_last,
-        particle_last=parts.particle_last,
-        singular_roles=parts.singular_roles,
-    )
+    return reranker_of(ranker, parts, protocol=True)
 
 
 def choice_meta(rerank: Reranker | None, parts: EnvlexParts, ranker: bool) -> dict[str, Any]:

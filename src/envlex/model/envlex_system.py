@@ -83,7 +83,7 @@ from envlex.model.envlex_parts import (
     parts_for,
     training_config,
 )
-from envlex.model.ranker import Reranker
+from envlex.model.ranker import reranker_of
 from envlex.model.systems import ModelSystem, make_model_system
 from envlex.model.train import Model
 from envlex.planning.eliminate import ELIMINATE_ACTIONS
@@ -266,24 +266,7 @@ def make_envlex_system(
     if chosen.sparse_ranker:
         if model.ranker is None:
             raise InputError("the model has no sparse ranker (retrain it)")
-        system.comp.rerank = Reranker(
-            model.ranker,
-            chosen.mbr,
-            chosen.mbr_temperature,
-            chosen.relation_first,
-            chosen.number_agreement,
-            chosen.hold_described,
-            chosen.verb_objects,
-            chosen.mbr_by_kind,
-            chosen.relation_target,
-            chosen.mbr_hypotheses,
-            chosen.relative_ranking,
-            open_kinds=chosen.mbr_open_kinds,
-            changes_only=chosen.mbr_changes,
-            undone_last=chosen.undone_last,
-            particle_last=chosen.particle_last,
-            singular_roles=chosen.singular_roles,
-        )
+        system.comp.rerank = reranker_of(model.ranker, chosen)
         # a new verb's search as the ranker's unseen-verb lists were made
         system.config = replace(system.config, search_expand=model.ranker.search_expand)
     if chosen.verb_objects:

@@ -37,6 +37,7 @@ from envlex.model.choice import (
     undone_last,
     verb_named_first,
 )
+from envlex.model.envlex_parts import EnvlexParts
 from envlex.model.features import N_FEATURES
 from envlex.model.indicators import (
     ANY_VERB,
@@ -458,3 +459,27 @@ class Reranker:
         if self.relation_first:
             ordered = relation_first(ordered, clause, env, described or {})
         return ordered
+
+
+def reranker_of(ranker: SparseRanker, parts: EnvlexParts, protocol: bool = False) -> Reranker:
+    """The envlex system's ranking and choice over ``ranker`` as ``parts`` set them; with
+    ``protocol``, as the new-verb protocols apply them: without ``verb_objects``' ordering,
+    ``relation_target`` and ``mbr_hypotheses``."""
+    return Reranker(
+        ranker,
+        mbr=parts.mbr,
+        temperature=parts.mbr_temperature,
+        relation_first=parts.relation_first,
+        agree_number=parts.number_agreement,
+        hold_described=parts.hold_described,
+        verb_objects=parts.verb_objects and not protocol,
+        by_kind=parts.mbr_by_kind,
+        target_first=parts.relation_target and not protocol,
+        hypotheses=0 if protocol else parts.mbr_hypotheses,
+        relatives=parts.relative_ranking,
+        open_kinds=parts.mbr_open_kinds,
+        changes_only=parts.mbr_changes,
+        undone_last=parts.undone_last,
+        particle_last=parts.particle_last,
+        singular_roles=parts.singular_roles,
+    )
